@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from seqopt.errors import ComputationError, InputError
-from seqopt.model.dynamics import NEVER_S, PARAMS_PER_DRIVE, BeltDynamics, build_dynamics
+from seqopt.model.dynamics import NEVER_S, BeltDynamics, build_dynamics
 from seqopt.model.mesh import Mesh, build_mesh, section_elements, sections
 from seqopt.schema.model import ConveyorModel
 from seqopt.schema.schedule import Schedule
@@ -24,13 +24,27 @@ EVENTS = ("start", "stop", "estop", "abort")
 
 
 def parameter_vector(dyn: BeltDynamics, schedule: Schedule, t_stop_s: float = NEVER_S,
-                     t_power_fail_s: float = NEVER_S) -> np.ndarray:
-    """The model's parameter vector ``p`` for a schedule (layout: see model.dynamics)."""
+                     t_power_fail_s: float = NEVER_S,
+                     acceleration_table_m_s2: np.ndarray | None = None) -> np.ndarray:
+    """The model's parameter vector ``p`` for a schedule (layout: see model.dynamics).
+
+    With ``acceleration_table_m_s2`` (drives x intervals) the drives follow that table
+    alone: their breakpoint profiles are set never to start."""
     p = []
     for d in schedule.drives:
-        p += [d.T0_s, d.T1_s, d.T2_s, d.Tf_s, d.Ts_s, d.creep_speed_m_s, d.speed_m_s, t_stop_s]
+        if acceleration_table_m_s2 is None:
+            p += [d.T0_s, d.T1_s, d.T2_s, d.Tf_s, d.Ts_s, d.creep_speed_m_s, d.speed_m_s,
+                  t_stop_s]
+        else:
+            p += [NEVER_S] * 4 + [d.Ts_s, 0.0, d.speed_m_s, t_stop_s]
     p.append(t_power_fail_s)
-    assert len(p) == PARAMS_PER_DRIVE * dyn.n_drives + 1
+    if acceleration_table_m_s2 is not None:
+        table = np.asarray(acceleration_table_m_s2, float)
+        if table.shape != (dyn.n_drives, dyn.table_intervals):
+            raise ValueError(f"acceleration table of shape {table.shape}; the model was "
+                             f"built for ({dyn.n_drives}, {dyn.table_intervals})")
+        p += table.ravel().tolist()
+    assert len(p) == dyn.n_params
     return np.asarray(p, float)
 
 
@@ -65,12 +79,13 @@ class CompiledModel:
 
 
 def compile_model(model: ConveyorModel, loading: str = "empty", elements: int | None = None,
-                  shapes: tuple[str, ...] | None = None, anti_rollback: bool = True
-                  ) -> CompiledModel:
-    """Discretise and build the CasADi functions of ``model`` for a loading case."""
+                  shapes: tuple[str, ...] | None = None, anti_rollback: bool = True,
+                  table: tuple[int, float] | None = None) -> CompiledModel:
+    """Discretise and build the CasADi functions of ``model`` for a loading case
+    (``table``: intervals and interval length of a free-form acceleration table)."""
     t0 = time.perf_counter()
     mesh = build_mesh(model, loading, elements)
-    dyn = build_dynamics(mesh, shapes, anti_rollback=anti_rollback)
+    dyn = build_dynamics(mesh, shapes, anti_rollback=anti_rollback, table=table)
     ode, out, symbols = dyn.functions()
     return CompiledModel(mesh=mesh, dyn=dyn, ode=ode, out=out, symbols=symbols,
                          build_time_s=time.perf_counter() - t0)
@@ -267,8 +282,13 @@ def integrate(compiled: CompiledModel, p: np.ndarray, t_end_s: float, sample_dt_
 def simulate(model: ConveyorModel, schedule: Schedule, loading: str = "empty",
              event: str = "start", at_s: float | None = None, elements: int | None = None,
              settle_s: float = 5.0, sample_dt_s: float = 0.02, rtol: float = 1e-6,
-             atol: float = 1e-6, compiled: CompiledModel | None = None) -> SimulationResult:
-    """Simulate ``schedule`` on ``model`` from rest for one loading case and event."""
+             atol: float = 1e-6, compiled: CompiledModel | None = None,
+             acceleration_table_m_s2: np.ndarray | None = None) -> SimulationResult:
+    """Simulate ``schedule`` on ``model`` from rest for one loading case and event.
+
+    ``acceleration_table_m_s2`` (drives x intervals, on the grid ``compiled`` was built
+    with): a free-form start instead of the schedule's breakpoints, which then give only
+    the start's duration and the drives' names."""
     t_wall = time.perf_counter()
     schedule = schedule.for_model(model)
     if settle_s < 0:
@@ -278,10 +298,16 @@ def simulate(model: ConveyorModel, schedule: Schedule, loading: str = "empty",
                                  shapes=tuple(d.shape for d in schedule.drives))
     dyn = compiled.dyn
     t_end, t_stop, t_fail, start_end = _event_times(schedule, event, at_s, settle_s)
-    p = parameter_vector(dyn, schedule, t_stop, NEVER_S if t_fail is None else t_fail)
-
-    t, X, integration_time = integrate(compiled, p, t_end, sample_dt_s,
-                                       switch_times_s(schedule, t_stop, t_fail), rtol, atol)
+    p = parameter_vector(dyn, schedule, t_stop, NEVER_S if t_fail is None else t_fail,
+                         acceleration_table_m_s2)
+    if acceleration_table_m_s2 is None:
+        cuts = switch_times_s(schedule, t_stop, t_fail)
+    else:
+        if event != "start":
+            raise InputError("", "event", "a free-form start runs as a start only")
+        # the table's acceleration jumps at every interval boundary
+        cuts = [i * dyn.table_interval_s for i in range(1, dyn.table_intervals)]
+    t, X, integration_time = integrate(compiled, p, t_end, sample_dt_s, cuts, rtol, atol)
     n_t = len(t)
     out = compiled.out.map(n_t)
     tension, traction, vref, xc = out(t[None, :], X, np.tile(p[:, None], (1, n_t)))

@@ -132,3 +132,9 @@ def test_free_form_measures_what_breakpoints_leave():
     gap = free_form_gap(load_problem(SMOKE))
     assert gap["free"]["objective"] <= gap["breakpoints"]["objective"] * 1.001
     assert 0 <= gap["gap"] < 0.5
+    # both optima ran forward: the free-form one on its own acceleration table
+    for mode in ("breakpoints", "free"):
+        g = gap[mode]
+        assert g["forward_peak_tension_N"] == pytest.approx(g["peak_tension_N"], rel=0.02)
+    assert gap["breakpoints"]["verified"]
+    assert gap["forward_peak_gap"] == pytest.approx(gap["gap"], abs=0.02)

@@ -197,7 +197,9 @@ class StartNLP:
             for k in range(1, self.K):
                 self._constrain("equal displacement", dist[k] == dist[0])
         else:
+            # one free-form profile for every loading case, as one schedule would be
             self.T = None
+            self.A = opti.variable(self.K, self.N)  # drive acceleration per interval
 
     def _distance(self, T):
         return profiles.start_distance_m(T[0], T[1], T[2], T[3], self.Ts, self.vc, self.v,
@@ -209,7 +211,8 @@ class StartNLP:
         if self.mode == "breakpoints":
             T = self.T[k]
             return ca.vertcat(T[0], T[1], T[2], T[3], self.Ts, self.vc, self.v, NEVER_S)
-        return ca.DM([NEVER_S] * 4 + [self.Ts, self.vc, self.v, NEVER_S])
+        # free-form: the breakpoint profile never starts; the acceleration table drives
+        return ca.DM([NEVER_S] * 4 + [self.Ts, 0.0, self.v, NEVER_S])
 
     def _dynamics(self, case: CaseGrid):
         ca, opti = self.ca, self.opti
@@ -219,6 +222,13 @@ class StartNLP:
         nf = len(case.free)
         case.Z = opti.variable(nf, Nd)
         p = ca.vertcat(*[self.parameter_row(k) for k in range(self.K)], NEVER_S)
+        if self.mode == "free":
+            if dyn.table_intervals != self.N or abs(dyn.table_interval_s - self.h) > 1e-9:
+                raise ValueError(f"free-form collocation needs the model compiled with "
+                                 f"table=({self.N}, {self.h}); it has "
+                                 f"({dyn.table_intervals}, {dyn.table_interval_s})")
+            case.A = self.A
+            p = ca.vertcat(p, ca.vec(self.A.T))  # the table's layout: drive-major
         y0 = dyn.initial_state()
         # full states at the collocation points: the free ones (scaled), the drives'
         # analytic profile, anything else fixed at rest; assembled by a row permutation so
@@ -247,12 +257,6 @@ class StartNLP:
         ode_map = case.compiled.ode.map(Nd, "serial")
         P = ca.repmat(p, 1, Nd)
         F = ode_map(t_row, Y, P)
-        if self.mode == "free":
-            case.A = opti.variable(self.K, self.N)  # drive acceleration per interval
-            # each interval's acceleration at its d collocation points
-            acc = ca.mtimes(case.A, ca.DM(np.kron(np.eye(self.N), np.ones((1, self.degree)))))
-            for k in range(self.K):
-                F[int(case.drive_v[k]), :] = acc[k, :]
         # collocation equations, scaled by the state scales
         Sf = ca.DM(case.scale[case.free])
         z0 = ca.DM(y0[case.free] / case.scale[case.free])
@@ -336,24 +340,27 @@ class StartNLP:
         ca, opti = self.ca, self.opti
         lim = self.pb.limits
         i_end = int(round(self.Ts / self.h))
-        for case in self.cases:
-            A = case.A
-            # drive speed at the end of each interval
-            speeds = ca.mtimes(A, ca.DM(np.triu(np.ones((self.N, self.N))))) * self.h
-            self._constrain("free-form speed", ca.vec(speeds) >= 0)
-            self._constrain("free-form speed", ca.vec(speeds) <= self.v * 1.0001)
-            self._constrain("free-form speed", speeds[:, i_end - 1] == self.v)
-            self._constrain("free-form speed", ca.vec(A[:, i_end:]) == 0)
-            if lim.max_acceleration_m_s2 is not None:
-                self._constrain("acceleration limit", opti.bounded(-lim.max_acceleration_m_s2, ca.vec(A),
-                                             lim.max_acceleration_m_s2))
-            if lim.max_jerk_m_s3 is not None:
-                dA = (A[:, 1:] - A[:, :-1]) / self.h
-                self._constrain("jerk limit", opti.bounded(-lim.max_jerk_m_s3, ca.vec(dA), lim.max_jerk_m_s3))
-            # equal displacement: same distance for all drives by Ts
-            X = ca.sum2(speeds[:, :i_end]) * self.h
-            for k in range(1, self.K):
-                self._constrain("equal displacement", X[k] == X[0])
+        A = self.A
+        # drive speed at the end of each interval
+        speeds = ca.mtimes(A, ca.DM(np.triu(np.ones((self.N, self.N))))) * self.h
+        self._constrain("free-form speed", ca.vec(speeds) >= 0)
+        self._constrain("free-form speed", ca.vec(speeds) <= self.v * 1.0001)
+        self._constrain("free-form speed", speeds[:, i_end - 1] == self.v)
+        self._constrain("free-form speed", ca.vec(A[:, i_end:]) == 0)
+        if lim.max_acceleration_m_s2 is not None:
+            self._constrain("acceleration limit", opti.bounded(-lim.max_acceleration_m_s2,
+                                                               ca.vec(A),
+                                                               lim.max_acceleration_m_s2))
+        if lim.max_jerk_m_s3 is not None:
+            dA = (A[:, 1:] - A[:, :-1]) / self.h
+            self._constrain("jerk limit", opti.bounded(-lim.max_jerk_m_s3, ca.vec(dA),
+                                                       lim.max_jerk_m_s3))
+        # equal displacement by Ts: the distance of piecewise-linear speeds is exact as
+        # the trapezoidal sum of the interval-end speeds
+        ends = ca.horzcat(ca.DM.zeros(self.K, 1), speeds[:, :i_end])
+        X = ca.sum2(ends[:, 1:] + ends[:, :-1]) * 0.5 * self.h
+        for k in range(1, self.K):
+            self._constrain("equal displacement", X[k] == X[0])
 
     def _objective(self):
         ca, opti = self.ca, self.opti
@@ -412,10 +419,10 @@ class StartNLP:
             t = res.t_s
             Yi = np.vstack([np.interp(self.t_col, t, X[i]) for i in range(X.shape[0])])
             opti.set_initial(case.Z, Yi[case.free] / case.scale[case.free, None])
-            if self.mode == "free":
+            if self.mode == "free" and case is self.cases[0]:
                 acc = np.vstack([np.interp(np.arange(self.N) * self.h + 0.5 * self.h, t,
                                            np.gradient(X[i], t)) for i in case.drive_v])
-                opti.set_initial(case.A, acc)
+                opti.set_initial(self.A, acc)
             if self.peak is not None:
                 peak = max(float(np.max(r.element_tension_N)) for r in results) / self.t_ref
                 opti.set_initial(self.peak, peak)

@@ -22,6 +22,7 @@ IPOPT's status and the constraint group it violates most; nothing is written.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -275,9 +276,9 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *, coarse_elements:
     if mode != "breakpoints":
         from seqopt.errors import InputError
 
-        raise InputError("", "mode", "a free-form optimum has no breakpoint schedule for the "
-                                     "forward simulator to verify; measure it with "
-                                     "free_form_gap()")
+        raise InputError("", "mode", "a free-form optimum is an acceleration table, not a "
+                                     "breakpoint schedule to export; measure it (verified "
+                                     "forward) with free_form_gap()")
     pb = lp.problem
     check_feasible_at_rest(lp)
     elements = elements or pb.elements
@@ -370,16 +371,22 @@ def check_feasible_at_rest(lp: LoadedProblem) -> None:
 
 
 def verify(lp: LoadedProblem, sched: Schedule, colloc_peak_N: float, compiled: dict,
-           verify_elements: int | None = None) -> tuple[dict, list[SimulationResult]]:
-    """Forward-simulate the optimum on every case and check every limit."""
+           verify_elements: int | None = None, acceleration_table_m_s2=None,
+           ) -> tuple[dict, list[SimulationResult]]:
+    """Forward-simulate the optimum on every case and check every limit (a free-form
+    optimum: its acceleration table, on models compiled with that table's grid)."""
     settle = lp.problem.decision.settle_s
     results = []
     mismatches = []
     for case, c in compiled.items():
         if verify_elements is not None:
-            r = simulate(lp.model, sched, case, elements=verify_elements, settle_s=settle)
-        else:
-            r = simulate(lp.model, sched, case, compiled=c, settle_s=settle)
+            dyn = c.dyn
+            table = ((dyn.table_intervals, dyn.table_interval_s)
+                     if acceleration_table_m_s2 is not None else None)
+            c = compile_model(lp.model, case, verify_elements,
+                              shapes=tuple(d.shape for d in sched.drives), table=table)
+        r = simulate(lp.model, sched, case, compiled=c, settle_s=settle,
+                     acceleration_table_m_s2=acceleration_table_m_s2)
         results.append(r)
         for v in check_limits(lp, r, tolerance=LIMIT_TOLERANCE):
             mismatches.append({"case": case, **v.as_dict()})
@@ -409,29 +416,53 @@ def verify(lp: LoadedProblem, sched: Schedule, colloc_peak_N: float, compiled: d
 
 def free_form_gap(lp: LoadedProblem, elements: int | None = None, interval_s: float = 0.5,
                   linear_solver: str = "mumps") -> dict:
-    """What the breakpoint form leaves on the table: the collocation optimum of the same
-    problem and mesh with the breakpoints and with a free-form acceleration per interval
-    (jerk-bounded if the problem says so), both from the reference schedule. Collocation
-    values only: the free-form profile is not a schedule the simulator runs."""
-    compiled = [compile_model(lp.model, case, elements) for case in lp.problem.loading]
-    sched = lp.reference_schedule()
+    """What the breakpoint form leaves on the table: the optimum of the same problem and
+    mesh with the breakpoints and with a free-form acceleration per interval (jerk-bounded
+    if the problem says so), both warm-started from the reference schedule, and both
+    verified by forward simulation (the free-form one runs its acceleration table)."""
     settle = lp.problem.decision.settle_s
-    runs = [simulate(lp.model, sched, c.mesh.loading, compiled=c, settle_s=settle)
-            for c in compiled]
+    sched = lp.reference_schedule()
+    plain = {case: compile_model(lp.model, case, elements) for case in lp.problem.loading}
+    runs = [simulate(lp.model, sched, case, compiled=c, settle_s=settle)
+            for case, c in plain.items()]
     out = {}
     for mode in ("breakpoints", "free"):
-        nlp = StartNLP(lp, compiled, mode=mode, interval_s=interval_s, settle_s=settle)
+        compiled = plain
+        if mode == "free":
+            n_intervals = int(math.ceil((sched.duration_s + settle) / interval_s - 1e-9))
+            table = (n_intervals, (sched.duration_s + settle) / n_intervals)
+            compiled = {case: compile_model(lp.model, case, elements, table=table)
+                        for case in lp.problem.loading}
+        nlp = StartNLP(lp, list(compiled.values()), mode=mode, interval_s=interval_s,
+                       settle_s=settle)
         nlp.warm_start(sched, runs)
         nlp.opti.solver("ipopt", {"expand": True, "print_time": False},
                         ipopt_options(linear_solver, quiet=True))
+        t0 = time.perf_counter()
         try:
             sol = nlp.opti.solve()
         except RuntimeError as exc:
             raise ComputationError(f"free-form comparison: the {mode} NLP did not converge "
                                    f"({nlp.opti.stats().get('return_status')})") from exc
+        wall = time.perf_counter() - t0
+        peak = (float(sol.value(nlp.peak)) * nlp.t_ref if nlp.peak is not None else
+                float(max(np.max(sol.value(c.outputs["tension"])) for c in nlp.cases)))
+        if mode == "breakpoints":
+            found = schedule_from_solution(nlp, [sol.value(T) for T in nlp.T])
+            acc = None
+        else:
+            found = sched.model_copy(update={"strategy": "free-form"})
+            acc = np.asarray(sol.value(nlp.A), float).reshape(nlp.K, nlp.N)
+        ver, results = verify(lp, found, peak, compiled, acceleration_table_m_s2=acc)
         out[mode] = {"objective": float(sol.value(nlp.opti.f)),
-                     "peak_tension_N": float(sol.value(nlp.peak)) * nlp.t_ref
-                     if nlp.peak is not None else None,
-                     "iterations": int(nlp.opti.stats()["iter_count"])}
+                     "peak_tension_N": peak,
+                     "forward_peak_tension_N": ver["forward_peak_tension_N"],
+                     "verified": ver["passed"], "mismatches": ver["mismatches"],
+                     "iterations": int(nlp.opti.stats()["iter_count"]), "wall_time_s": wall}
+        if acc is not None:
+            out[mode]["acceleration_m_s2"] = acc.tolist()
+            out[mode]["interval_s"] = nlp.h
     out["gap"] = 1.0 - out["free"]["objective"] / out["breakpoints"]["objective"]
+    out["forward_peak_gap"] = 1.0 - (out["free"]["forward_peak_tension_N"]
+                                     / out["breakpoints"]["forward_peak_tension_N"])
     return out
