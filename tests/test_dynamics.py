@@ -198,53 +198,128 @@ def test_torque_controlled_drive_tracks_and_saturates(tmp_path):
     assert r.drive_speed_m_s[-1, 0] == pytest.approx(3.0, rel=0.02)
 
 
-def test_site_64m_against_chapter_5_scales():
-    """Drive torque on the scale of Figs. 5.4-5.6, and the trends of section 5.3.3: the
-    carry-side delay and the settling period grow with load."""
+@pytest.fixture(scope="module")
+def site64_starts():
+    """The 9 s S-start of Fig. 5.3 on the 64 m site conveyor, empty, half and full."""
     model = load_model("robinson2016_site_64m")
-    sched = concurrent_schedule(model)  # the 9 s S-start of Fig. 5.3
-    delays, periods, torques = [], [], []
-    for loading in ("empty", "half", "full"):
-        r = simulate(model, sched, loading, settle_s=15.0)
-        delays.append(carry_delay_s(r))
-        periods.append(settling_period_s(r))
-        torques.append(r.drive_traction_N[:, 0].max() * r.mesh.drive("drive").radius_m)
-    # Figs. 5.4-5.6 plot the starting torque on 0-600, 0-1200 and 0-2000 N m axes
-    assert 200 < torques[0] < 600 and 400 < torques[1] < 1200 and 600 < torques[2] < 2000
-    assert delays[0] < delays[1] < delays[2]
-    assert periods[0] < periods[1] <= periods[2] + 0.05
+    sched = concurrent_schedule(model)
+    return {loading: simulate(model, sched, loading, settle_s=15.0)
+            for loading in ("empty", "half", "full")}
+
+
+def _tail_node(mesh):
+    return int(round(mesh.model.return_side.length_m / mesh.element_length_m)) % mesh.n_elements
+
+
+def _first_crossing_s(t, v, level):
+    """First time ``v`` rises through ``level``, interpolated between samples, s."""
+    i = int(np.argmax(v > level))
+    if v[i] <= level:
+        return float("nan")
+    if i == 0:
+        return float(t[0])
+    return float(t[i - 1] + (level - v[i - 1]) * (t[i] - t[i - 1]) / (v[i] - v[i - 1]))
 
 
 def carry_delay_s(r, fraction=0.01):
-    """Lag between the head and tail encoders (Fig. 5.10-5.12) reaching ``fraction`` of
-    running speed during the start, s."""
+    """Delay of the acceleration wave along the carry side, s.
+
+    Section 5.3.3: encoders on the drive pulley, at the head and at the tail ("The location
+    of encoders 2 and 3 represent the transition between the carry and return side"), and
+    "the delay along the carry side ... taking only 0.3s for the acceleration wave to
+    propagate along the unloaded carry side". So: the lag between the head and the tail
+    encoder first exceeding ``fraction`` of running speed (interpolated between samples).
+    On the 9 s S-start the lag moves by about 0.05 s for thresholds between 0.1 % and 5 %
+    (at 10 % and above the belt already moves as a whole and the lag collapses); measured
+    from the drive encoder instead it is 0.1-0.2 s longer (the 30 m of return side from
+    the drive to the head).
+    """
     mesh = r.mesh
-    tail = int(round(mesh.model.return_side.length_m / mesh.element_length_m))
     level = fraction * mesh.model.running_speed_m_s
-    v = r.node_speed_m_s
-    onset = [r.t_s[np.argmax(v[:, i] > level)] for i in (0, tail)]
-    return float(onset[1] - onset[0])
+    head, tail = (_first_crossing_s(r.t_s, r.node_speed_m_s[:, i], level)
+                  for i in (0, _tail_node(mesh)))
+    return tail - head
 
 
-def settling_period_s(r):
-    """Dominant period of the drive traction after the start (spectral peak), s."""
+def settling_period_s(r, cycles=4):
+    """Period of the oscillation the belt settles with after the start, s.
+
+    Section 5.3.3: "This frequency may be measured once all starting loads are overcome, as
+    the system decays to steady state", read there from the encoders of Figs. 5.10-5.12.
+    Measured on the tail encoder's speed about running speed, from 0.5 s after the end of
+    the start: the mean spacing of its first ``cycles`` upward zero crossings. (A spectral
+    peak over the 15 s that follow is quantised to about 7 % at these periods.)
+    """
+    mesh = r.mesh
     sel = r.t_s > r.start_end_s + 0.5
-    q = r.drive_traction_N[sel, 0]
-    q = (q - q.mean()) * np.hanning(q.size)
-    f = np.fft.rfftfreq(q.size, r.t_s[1] - r.t_s[0])
-    return float(1.0 / f[1 + np.argmax(np.abs(np.fft.rfft(q))[1:])])
+    t = r.t_s[sel]
+    dv = r.node_speed_m_s[sel, _tail_node(mesh)] - mesh.model.running_speed_m_s
+    up = np.nonzero((dv[:-1] <= 0) & (dv[1:] > 0))[0][:cycles + 1]
+    assert up.size >= 2, "no oscillation to measure"
+    tc = t[up] - dv[up] * (t[up + 1] - t[up]) / (dv[up + 1] - dv[up])
+    return float(np.mean(np.diff(tc)))
 
 
-@pytest.mark.xfail(strict=True, reason="known discrepancy: with Tables 5.1-5.6 the model's "
-                   "belt is stiffer than the thesis's (carry delay 0.20/0.26/0.34 s against "
-                   "0.3/0.65/1.1 s; period 1.8/2.1/2.1 s against 2.36/2.99/3.24 s); see README")
-def test_site_64m_delay_and_period_within_20_percent():
-    model = load_model("robinson2016_site_64m")
-    sched = concurrent_schedule(model)
+def _carry_wave_time_s(r):
+    """Hand estimate: carry length over c = sqrt(EA_eff / m) at the rest tension, with the
+    carcass and E1 stiffness and the sag compliance (q a)^2 / (12 T^3) (eq 4.13), m the
+    belt, load and reduced idler mass per metre (eqs 4.56-4.59), s."""
+    from seqopt.statics import rest_tensions_N, static_stiffness_N
+
+    mesh = r.mesh
+    carry = mesh.side_is_carry
+    T = rest_tensions_N(mesh)[carry]
+    qa = (mesh.weight_N_per_m * mesh.idler_spacing_m)[carry]
+    compliance = 1.0 / static_stiffness_N(mesh.model) + qa**2 / (12.0 * T**3)
+    m = (mesh.belt_kg_per_m + mesh.load_kg_per_m + mesh.idler_reduced_kg_per_m)[carry]
+    return float(np.sum(np.sqrt(compliance * m)) * mesh.element_length_m)
+
+
+def _steady_takeup_travel_m(r):
+    """Hand estimate: half the belt's elongation from rest to steady running, each element
+    stretched by (T_run - T_rest) (1/EA + (q a)^2/(12 T^3)) Le (a gravity take-up pays
+    out half of it on each of its two spans), m."""
+    from seqopt.statics import static_stiffness_N, steady_tensions
+
+    mesh = r.mesh
+    st = steady_tensions(mesh)
+    qa = mesh.weight_N_per_m * mesh.idler_spacing_m
+    compliance = 1.0 / static_stiffness_N(mesh.model) + qa**2 / (12.0 * st.rest_tension_N**3)
+    dT = st.element_tension_N - st.rest_tension_N
+    return 0.5 * float(np.sum(dT * compliance) * mesh.element_length_m)
+
+
+def test_site_64m_against_chapter_5_scales(site64_starts):
+    """Drive torque on the scale of Figs. 5.4-5.6; the trends of section 5.3.3 (the
+    carry-side delay and the settling period grow with load); and the model against hand
+    estimates of the wave travel time and of the take-up's running travel."""
+    delays, periods, torques = [], [], []
+    for loading in ("empty", "half", "full"):
+        r = site64_starts[loading]
+        delays.append(carry_delay_s(r))
+        periods.append(settling_period_s(r))
+        torques.append(r.drive_traction_N[:, 0].max() * r.mesh.drive("drive").radius_m)
+        # the 1 % onset runs a little ahead of the dispersed front: within 20 %
+        assert delays[-1] == pytest.approx(_carry_wave_time_s(r), rel=0.2)
+        # the take-up's mean position over the last two periods against the statics
+        late = r.t_s > r.t_s[-1] - 2 * periods[-1]
+        assert r.takeup_travel_m[late].mean() == pytest.approx(_steady_takeup_travel_m(r),
+                                                               rel=0.05)
+    # Figs. 5.4-5.6 plot the starting torque on 0-600, 0-1200 and 0-2000 N m axes
+    assert 200 < torques[0] < 600 and 400 < torques[1] < 1200 and 600 < torques[2] < 2000
+    assert delays[0] < delays[1] < delays[2]
+    assert periods[0] < periods[1] < periods[2]
+
+
+@pytest.mark.xfail(strict=True, reason="known discrepancy (issue 3): with Tables 5.1-5.6 "
+                   "(5.09 kN from the 1037 kg counterweight, EA 1.73 MN) the carry delay is "
+                   "0.21/0.27/0.34 s against 0.3/0.65/1.1 s and the period 1.78/2.03/2.27 s "
+                   "against 2.36/2.99/3.24 s, both as the hand estimates; the thesis's "
+                   "numbers are site measurements that scale like a belt near 1 kN; see "
+                   "the model file's header")
+def test_site_64m_delay_and_period_within_20_percent(site64_starts):
     for loading, delay, period in (("empty", 0.3, 2.36), ("half", 0.65, 2.99),
                                    ("full", 1.1, 3.24)):
-        r = simulate(model, sched, loading, settle_s=15.0)
+        r = site64_starts[loading]
         assert carry_delay_s(r) == pytest.approx(delay, rel=0.2)
         assert settling_period_s(r) == pytest.approx(period, rel=0.2)
-
-
