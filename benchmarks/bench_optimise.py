@@ -9,6 +9,7 @@ MUMPS against SPRAL) for a fixed number of iterations.
 
     python benchmarks/bench_optimise.py                       # 1 km problem, 100 and 200 elements
     python benchmarks/bench_optimise.py --elements 400        # the slow one
+    python benchmarks/bench_optimise.py --direct --elements 100,200  # NLP on each mesh
     python benchmarks/bench_optimise.py --problem tests/data/smoke_problem.toml --elements 16
 """
 
@@ -66,6 +67,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--problem", default="robinson2016_pouch_1km")
     ap.add_argument("--elements", default="100,200")
+    ap.add_argument("--direct", action="store_true",
+                    help="solve the NLP on each mesh itself (default: the optimiser's "
+                         "40-element stage, verified on the mesh)")
     ap.add_argument("--solver-study", action="store_true")
     ap.add_argument("--study-iterations", type=int, default=10)
     ap.add_argument("--json", action="store_true")
@@ -80,14 +84,14 @@ def main(argv=None) -> int:
     rows = []
     for n in [int(x) for x in args.elements.split(",")]:
         fwd = forward_time_s(lp, n)
-        res = optimise(lp, n)
+        res = optimise(lp, n, coarse_elements=n if args.direct else 40)
         rows.append({"elements": n, "optimise_s": res.wall_time_s, "forward_s": fwd,
                      "ratio_to_forward": res.wall_time_s / fwd,
                      "stages": [{"stage": s.stage, "elements": s.elements,
                                  "iterations": s.iterations, "wall_s": s.wall_time_s,
                                  "variables": s.size["variables"]} for s in res.stages],
                      "verified": res.verification["passed"]})
-    out = {"problem": args.problem, "runs": rows}
+    out = {"problem": args.problem, "direct": args.direct, "runs": rows}
     if args.solver_study:
         out["solver_study"] = solver_study(lp, int(args.elements.split(",")[0]),
                                            args.study_iterations)

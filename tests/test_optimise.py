@@ -138,3 +138,22 @@ def test_free_form_measures_what_breakpoints_leave():
         assert g["forward_peak_tension_N"] == pytest.approx(g["peak_tension_N"], rel=0.02)
     assert gap["breakpoints"]["verified"]
     assert gap["forward_peak_gap"] == pytest.approx(gap["gap"], abs=0.02)
+
+
+def test_reversal_limit_holds_between_collocation_points():
+    """With a reversal limit, the first optimum reverses a drive between collocation
+    points (forward run); the back-off rounds raise the floor there until the forward
+    run keeps every drive above -5 % of its running traction."""
+    from seqopt.limits import check_limits
+
+    lp = load_problem(SMOKE)
+    lp.problem = lp.problem.model_copy(update={"limits": lp.problem.limits.model_copy(
+        update={"min_traction_fraction": -0.05})})
+    res = optimise(lp)
+    assert res.stages[0].backoff_rounds >= 1
+    assert res.verification["passed"], res.verification["mismatches"]
+    for r in res.results:
+        assert not [v for v in check_limits(lp, r, tolerance=0.01)
+                    if v.limit == "traction_reversal"]
+    no_backoff = optimise(lp, backoff_rounds=0)
+    assert not no_backoff.verification["passed"]

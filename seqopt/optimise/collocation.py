@@ -41,6 +41,11 @@ class CaseGrid:
     Z: object = None            # MX, scaled free states at collocation points (n_free x N d)
     A: object = None            # MX, drive accelerations per interval (free-form mode)
     outputs: dict = field(default_factory=dict)
+    # per drive: parameters (1 x N d), scaled: the reversal floor raised and the traction
+    # limit lowered at each collocation point by the back-off rounds
+    reversal_backoff: list = field(default_factory=list)
+    traction_backoff: list = field(default_factory=list)
+    traction_cap_N: list = field(default_factory=list)  # per drive; None: the forward run's
 
 
 def radau_matrices(degree: int):
@@ -301,6 +306,10 @@ class StartNLP:
             for k, (name, node) in enumerate(zip(mesh.drive_names, mesh.drive_nodes)):
                 drv = mesh.drive(name)
                 q = Q[k, :]
+                lowered = opti.parameter(1, q.shape[1])
+                opti.set_value(lowered, 0.0)
+                case.traction_backoff.append(lowered)
+                q_up = q + lowered  # the driving limit, less its back-off
                 rated = drv.rated_traction_at_belt_N
                 if drv.kind == "point_contact":
                     from seqopt.model import contact
@@ -313,7 +322,9 @@ class StartNLP:
                     cap *= wheels
                     if rated is not None:
                         cap = min(cap, rated)
-                    self._constrain("traction limit", opti.bounded(-cap / Tr, ca.vec(q), cap / Tr))
+                    self._constrain("traction limit", ca.vec(q) >= -cap / Tr)
+                    self._constrain("traction limit", ca.vec(q_up) <= cap / Tr)
+                    case.traction_cap_N.append(cap)
                 else:
                     p = drv.pulley
                     ratio = tr.euler_eytelwein_ratio(p.friction_coefficient,
@@ -321,15 +332,20 @@ class StartNLP:
                     t_out = case.outputs["tension"][node, :] / Tr
                     t_in = case.outputs["tension"][(node - 1) % n, :] / Tr
                     u = lim.traction_utilisation
-                    self._constrain("traction limit", ca.vec(q - u * ratio * t_out) <= 0)
+                    case.traction_cap_N.append(rated)  # else Euler-Eytelwein, as run
+                    self._constrain("traction limit", ca.vec(q_up - u * ratio * t_out) <= 0)
                     self._constrain("traction limit", ca.vec(-q - u * ratio * t_in) <= 0)
                     if rated is not None:
-                        self._constrain("traction limit", opti.bounded(-rated / Tr, ca.vec(q), rated / Tr))
+                        self._constrain("traction limit", ca.vec(q) >= -rated / Tr)
+                        self._constrain("traction limit", ca.vec(q_up) <= rated / Tr)
                 if lim.min_traction_fraction is not None:
-                    # half the allowed reversal: the margin covers waves between
-                    # collocation points and the forward run's own running traction
+                    # half the allowed reversal: the margin covers the forward run's own
+                    # running traction; the back-off covers waves between the points
                     floor = 0.5 * lim.min_traction_fraction * abs(case.running_traction_N[k])
-                    self._constrain("traction reversal", ca.vec(q) >= floor / Tr)
+                    backoff = opti.parameter(1, q.shape[1])
+                    opti.set_value(backoff, 0.0)
+                    case.reversal_backoff.append(backoff)
+                    self._constrain("traction reversal", ca.vec(q - backoff) >= floor / Tr)
         if self.mode == "free":
             self._free_form_bounds()
 
@@ -406,6 +422,50 @@ class StartNLP:
                     self._constrain("start time (objective)", T[0] <= last)
                 terms = terms + w.start_time * last / self.Ts
         opti.minimize(terms)
+
+    def back_off(self, sol, results, gain: float = 1.5) -> dict[str, float]:
+        """Tighten the traction limits where the forward runs (one per case) break them
+        between collocation points, interval by interval: raise the reversal floor by
+        ``gain`` times what the forward run dips below the collocation points, and lower
+        the driving limit by what it overshoots them. Returns the largest change of each,
+        N.
+
+        The polynomials cannot see a wave front that passes between two points; the
+        forward run can. Backing a path constraint off by what the grid missed is the
+        classical remedy (constraint tightening from simulation)."""
+        lim = self.pb.limits
+        d, Tr = self.degree, self.t_ref
+        worst = {"reversal": 0.0, "traction": 0.0}
+        for case, r in zip(self.cases, results):
+            q_col = np.atleast_2d(np.asarray(sol.value(case.outputs["traction"]), float))
+            last = r.t_s >= r.t_s[-1] - 1.0
+            run_cap = lim.traction_utilisation * r.drive_limit_N
+            windows = [(r.t_s >= i * self.h - 1e-9) & (r.t_s <= (i + 1) * self.h + 1e-9)
+                       for i in range(self.N)]
+            for k in range(self.K):
+                q = r.drive_traction_N[:, k]
+                floor = (lim.min_traction_fraction * abs(float(q[last].mean()))
+                         if lim.min_traction_fraction is not None else None)
+                up, down = np.zeros(self.N * d), np.zeros(self.N * d)
+                for i, sel in enumerate(windows):
+                    pts = slice(i * d, (i + 1) * d)
+                    if floor is not None and q[sel].min() < floor:
+                        miss = float(q_col[k, pts].min() - q[sel].min())
+                        up[pts] = gain * max(miss, floor - float(q[sel].min()))
+                    cap = case.traction_cap_N[k]
+                    limit = run_cap[sel, k] if cap is None else np.minimum(cap, run_cap[sel, k])
+                    over = q[sel] - limit
+                    if over.max() > 0:
+                        miss = float(q[sel].max() - q_col[k, pts].max())
+                        down[pts] = gain * max(miss, float(over.max()))
+                for params, change, key in ((case.reversal_backoff, up, "reversal"),
+                                            (case.traction_backoff, down, "traction")):
+                    if not params or not change.any():
+                        continue
+                    current = np.asarray(self.opti.value(params[k]), float).ravel()
+                    self.opti.set_value(params[k], (current + change / Tr)[None, :])
+                    worst[key] = max(worst[key], float(change.max()))
+        return worst
 
     # ------------------------------------------------------------------ warm start
     def warm_start(self, schedule, results):

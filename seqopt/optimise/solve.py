@@ -38,6 +38,8 @@ from seqopt.simulate import SimulationResult, compile_model, simulate
 PEAK_AGREEMENT = 0.02       # collocation against forward peak tension
 LIMIT_TOLERANCE = 0.01      # limits may be exceeded by 1 % of their size in the forward run
 DISPLACEMENT_TOLERANCE = 1e-3
+# limits the back-off rounds tighten where the forward run breaks them between points
+BACKED_OFF = ("traction", "slip_fraction", "traction_reversal")
 
 IPOPT_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
@@ -51,6 +53,7 @@ class StageStats:
     wall_time_s: float
     objective: float
     size: dict
+    backoff_rounds: int = 0     # re-solves with reversal floors backed off (forward runs)
 
 
 @dataclass
@@ -222,7 +225,7 @@ def project(lp, compiled: dict, shape, settle_s, interval_s, degree, sched, runs
 
 def _solve_stage(lp, compiled: dict, shape, settle_s, interval_s, degree, warm_sched, warm_runs,
                  linear_solver, progress, stage, warm, duration_free, mode, max_iter=500,
-                 projected=None):
+                 projected=None, backoff_rounds=0):
     nlp = StartNLP(lp, list(compiled.values()), mode=mode, interval_s=interval_s, degree=degree,
                    settle_s=settle_s, shape=shape, duration_free=duration_free,
                    trust_schedule=warm_sched if warm else None)
@@ -243,10 +246,35 @@ def _solve_stage(lp, compiled: dict, shape, settle_s, interval_s, degree, warm_s
     except RuntimeError:
         sol = nlp.opti.debug
         ok = False
-    wall = time.perf_counter() - t0
     stats = nlp.opti.stats()
     status = stats.get("return_status", "unknown")
     iters = int(stats.get("iter_count", cb_state["it"]))
+    rounds = 0
+    if (ok and status in IPOPT_SUCCESS and backoff_rounds and not nlp.fixed
+            and nlp.mode == "breakpoints"):
+        # the traction limits hold at the collocation points; make them hold between
+        for rounds in range(1, backoff_rounds + 1):
+            runs = [simulate(lp.model, schedule_from_solution(nlp, [sol.value(T) for T in nlp.T]),
+                             case, compiled=c, settle_s=settle_s) for case, c in compiled.items()]
+            if not any(v.limit in BACKED_OFF for r in runs
+                       for v in check_limits(lp, r, tolerance=LIMIT_TOLERANCE)):
+                rounds -= 1
+                break
+            nlp.back_off(sol, runs)
+            nlp.opti.set_initial(sol.value_variables())
+            nlp.opti.set_initial(nlp.opti.lam_g, sol.value(nlp.opti.lam_g))
+            nlp.opti.solver("ipopt", plugin, ipopt_options(linear_solver, quiet=True, warm=True,
+                                                           max_iter=max_iter))
+            try:
+                sol = nlp.opti.solve()
+            except RuntimeError:
+                sol, ok = nlp.opti.debug, False
+            stats = nlp.opti.stats()
+            status = stats.get("return_status", "unknown")
+            iters += int(stats.get("iter_count", 0))
+            if not ok or status not in IPOPT_SUCCESS:
+                break
+    wall = time.perf_counter() - t0
     plugin.pop("iteration_callback", None)
     if not ok or status not in IPOPT_SUCCESS:
         viol = nlp.violations(sol.value(nlp.opti.g), sol.value(nlp.opti.lbg),
@@ -261,7 +289,8 @@ def _solve_stage(lp, compiled: dict, shape, settle_s, interval_s, degree, warm_s
         max(np.max(sol.value(c.outputs["tension"])) for c in nlp.cases))
     st = StageStats(stage=stage, elements=next(iter(compiled.values())).mesh.n_elements,
                     status=status, iterations=iters, wall_time_s=wall,
-                    objective=float(sol.value(nlp.opti.f)), size=nlp.size())
+                    objective=float(sol.value(nlp.opti.f)), size=nlp.size(),
+                    backoff_rounds=rounds)
     return sched, st, peak
 
 
@@ -269,8 +298,13 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *, coarse_elements:
              interval_s: float = 0.5, degree: int = 3, linear_solver: str = "mumps",
              verify_elements: int | None = None, progress=None, log=None,
              mode: str = "breakpoints", max_iter: int = 500,
-             refine: bool = False) -> OptimisationResult:
-    """Optimise the start schedule of ``lp`` (see module docstring)."""
+             refine: bool = False, backoff_rounds: int = 4,
+             warm_start: str = "strategies") -> OptimisationResult:
+    """Optimise the start schedule of ``lp`` (see module docstring).
+
+    ``warm_start``: ``strategies`` (the best of the three), ``convex`` (the QP of
+    :mod:`seqopt.optimise.convex`) or ``best`` (both simulated, the lower objective).
+    """
     t_start = time.perf_counter()
     log = log or (lambda msg: None)
     if mode != "breakpoints":
@@ -299,8 +333,22 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *, coarse_elements:
         n_fine = next(iter(fine_c.values())).mesh.n_elements
         n_coarse = min(coarse_elements, n_fine)
         coarse_c = compiled_for(n_coarse, shape) if n_coarse < n_fine else fine_c
-        log(f"shape {shape}: warm start from the strategies ({n_coarse} elements)")
-        name, warm, warm_runs = best_strategy(lp, coarse_c, nlp_settle, log)
+        if warm_start not in ("strategies", "convex", "best"):
+            raise ValueError(f"warm_start '{warm_start}': one of strategies, convex, best")
+        log(f"shape {shape}: warm start from {warm_start} ({n_coarse} elements)")
+        if warm_start in ("strategies", "best"):
+            name, warm, warm_runs = best_strategy(lp, coarse_c, nlp_settle, log)
+        if warm_start in ("convex", "best"):
+            from seqopt.optimise.convex import convex_warm_start
+
+            cs = convex_warm_start(lp, coarse_c, shape, interval_s, nlp_settle)
+            runs = [simulate(lp.model, cs.schedule, case, compiled=c, settle_s=nlp_settle)
+                    for case, c in coarse_c.items()]
+            log(f"  convex: {cs.status}, {cs.wall_time_s:.1f} s, objective "
+                f"{_objective_of_runs(lp, runs):.4f}")
+            if warm_start == "convex" or (_objective_of_runs(lp, runs)
+                                          < _objective_of_runs(lp, warm_runs)):
+                name, warm, warm_runs = "convex", cs.schedule, runs
         warm = warm.model_copy(update={"drives": [d.model_copy(update={"shape": shape})
                                                   for d in warm.drives]})
         warm_runs = [simulate(lp.model, warm, case, compiled=c, settle_s=nlp_settle)
@@ -308,9 +356,11 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *, coarse_elements:
         stages = []
         sched, st, peak = _solve_stage(lp, coarse_c, shape, nlp_settle, interval_s, degree,
                                        warm, warm_runs, linear_solver, progress, "coarse",
-                                       False, duration_free, mode, max_iter)
+                                       False, duration_free, mode, max_iter,
+                                       backoff_rounds=backoff_rounds)
         stages.append(st)
-        log(f"  coarse: {st.status} in {st.iterations} iterations, {st.wall_time_s:.1f} s")
+        log(f"  coarse: {st.status} in {st.iterations} iterations ({st.backoff_rounds} "
+            f"back-off rounds), {st.wall_time_s:.1f} s")
         if refine and coarse_c is not fine_c:
             runs = [simulate(lp.model, sched, case, compiled=c, settle_s=nlp_settle)
                     for case, c in fine_c.items()]
