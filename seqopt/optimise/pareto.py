@@ -39,8 +39,8 @@ def measure(label: str, runs: list[SimulationResult], verified) -> TradeOffPoint
 
 def pareto_front(lp: LoadedProblem, reversal_weights=(0.0, 10.0, 100.0), elements=None,
                  log=None) -> list[TradeOffPoint]:
-    """Optimise for each reversal weight (peak tension weight 1) and measure each optimum
-    and the three strategies on the same mesh."""
+    """Optimise for each reversal weight (peak tension weight 1, no reversal limit) and
+    measure each optimum and the three strategies on the same mesh."""
     from seqopt.optimise.solve import optimise
     from seqopt.report import strategy_schedules
     from seqopt.schema.problem import Objective
@@ -57,8 +57,10 @@ def pareto_front(lp: LoadedProblem, reversal_weights=(0.0, 10.0, 100.0), element
         log(f"{name}: {points[-1]}")
     base = lp.problem
     for w in reversal_weights:
-        lp.problem = base.model_copy(update={"objective": Objective(peak_tension=1.0,
-                                                                    reversal=w)})
+        # the weight trades reversal against peak tension, so the reversal limit is off
+        lp.problem = base.model_copy(update={
+            "objective": Objective(peak_tension=1.0, reversal=w),
+            "limits": base.limits.model_copy(update={"min_traction_fraction": None})})
         try:
             res = optimise(lp, elements)
         except ComputationError as exc:
