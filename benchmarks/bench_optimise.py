@@ -44,10 +44,11 @@ def solver_study(lp, elements: int, iterations: int) -> list[dict]:
     runs = [simulate(lp.model, sched, c.mesh.loading, compiled=c,
                      settle_s=lp.problem.decision.settle_s) for c in cases]
     rows = []
-    for label, expand, solver in (("SX (expand) + MUMPS", True, "mumps"),
-                                  ("MX + MUMPS", False, "mumps"),
-                                  ("SX (expand) + SPRAL", True, "spral")):
-        nlp = StartNLP(lp, cases, interval_s=0.5)
+    for label, expand, solver, threads in (("SX (expand) + MUMPS", True, "mumps", 1),
+                                           ("MX + MUMPS", False, "mumps", 1),
+                                           ("MX, map over 2 threads + MUMPS", False, "mumps", 2),
+                                           ("SX (expand) + SPRAL", True, "spral", 1)):
+        nlp = StartNLP(lp, cases, interval_s=0.5, map_threads=threads)
         nlp.warm_start(sched, runs)
         opts = ipopt_options(solver, quiet=True, max_iter=iterations)
         nlp.opti.solver("ipopt", {"expand": expand, "print_time": False}, opts)

@@ -76,13 +76,17 @@ class StartNLP:
     def __init__(self, problem, cases: list[CompiledModel], *, mode: str = "breakpoints",
                  interval_s: float = 0.25, degree: int = 3, settle_s: float | None = None,
                  shape: str | None = None, duration_free: bool = False,
-                 fixed_schedule=None, trust_schedule=None, trust_s: float = 0.5):
+                 fixed_schedule=None, trust_schedule=None, trust_s: float = 0.5,
+                 map_threads: int = 1):
         """``fixed_schedule``: build only the collocated dynamics of that schedule (its
         breakpoints as parameters, no limits, no objective): solving it projects a
         trajectory onto the collocation scheme, the warm start of a finer stage."""
         import casadi as ca
 
         self.ca = ca
+        # > 1: evaluate the model over the collocation points in that many threads (only
+        # meaningful without expand, which inlines the map into one SX graph)
+        self.map_threads = map_threads
         self.lp = problem
         self.pb = problem.problem
         self.mode = mode
@@ -259,7 +263,7 @@ class StartNLP:
             order += list(rest_rows)
         inverse = np.argsort(np.array(order))
         Y = ca.vertcat(*blocks)[list(inverse), :]
-        ode_map = case.compiled.ode.map(Nd, "serial")
+        ode_map = self._map(case.compiled.ode, Nd)
         P = ca.repmat(p, 1, Nd)
         F = ode_map(t_row, Y, P)
         # collocation equations, scaled by the state scales
@@ -273,11 +277,16 @@ class StartNLP:
             deriv = ca.mtimes(Xi, ca.DM(self.C[:, 1:]))
             fi = F[list(case.free), i * d:(i + 1) * d]
             self._constrain("dynamics", ca.vec(deriv - self.h * fi / ca.repmat(Sf, 1, d)) == 0)
-        out_map = case.compiled.out.map(Nd, "serial")
+        out_map = self._map(case.compiled.out, Nd)
         tension, traction, vref, xc = out_map(t_row, Y, P)
         case.outputs = {"tension": tension, "traction": traction, "xc": xc, "Y": Y}
         # warm-start-friendly initial values: rest
         opti.set_initial(case.Z, np.tile(z0.full(), (1, Nd)))
+
+    def _map(self, f, n):
+        if self.map_threads > 1:
+            return f.map(n, "thread", self.map_threads)
+        return f.map(n, "serial")
 
     def _limits(self):
         """Path constraints at every collocation point (scaled by the reference tension)."""
