@@ -7,11 +7,15 @@ Pipeline:
    lowest objective) starts the search;
 2. coarse stage: the collocation NLP on a coarse mesh (``coarse_elements``), from the
    warm start; it finds the optimum cheaply;
-3. fine stage (``refine=True``): the NLP on the problem's mesh, warm-started from the
-   coarse optimum projected onto the fine collocation grid, with the breakpoints kept
-   within a trust region. Measured on the 1 km problem it did not pay: IPOPT wandered
-   for tens of iterations at about 2 s each before returning near the coarse optimum,
-   so by default the coarse optimum is verified on the fine mesh directly;
+   Both stages end with back-off rounds when the forward run breaks a traction limit
+   between collocation points (``backoff_rounds``; see ``StartNLP.back_off``);
+3. fine stage (``refine=True``, the default, when the problem's mesh is finer): the NLP
+   on the problem's mesh, warm-started from the coarse optimum projected onto the fine
+   collocation grid, with the breakpoints kept within a trust region. On the 1 km problem
+   at 200 elements the 40-element optimum alone fails the forward check on the fine mesh
+   (peak agreement 2.6 % against 2 %); the fine stage took 230 iterations and about
+   16 min (two cores shared with another job) against 41 min for the 200-element NLP
+   from the strategies, and passed;
 4. verification: the optimum is simulated by the forward simulator (its own integrator;
    a finer mesh on request) and passes only if every limit holds within ``tolerance`` and
    the peak tension agrees with the collocation solution within 2 %.
@@ -38,6 +42,7 @@ from seqopt.simulate import SimulationResult, compile_model, simulate
 PEAK_AGREEMENT = 0.02       # collocation against forward peak tension
 LIMIT_TOLERANCE = 0.01      # limits may be exceeded by 1 % of their size in the forward run
 DISPLACEMENT_TOLERANCE = 1e-3
+FINE_MAX_ITER = 200          # a refinement that needs more leaves the coarse optimum standing
 # limits the back-off rounds tighten where the forward run breaks them between points
 BACKED_OFF = ("traction", "slip_fraction", "traction_reversal")
 
@@ -298,7 +303,7 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *, coarse_elements:
              interval_s: float = 0.5, degree: int = 3, linear_solver: str = "mumps",
              verify_elements: int | None = None, progress=None, log=None,
              mode: str = "breakpoints", max_iter: int = 500,
-             refine: bool = False, backoff_rounds: int = 4,
+             refine: bool = True, backoff_rounds: int = 4,
              warm_start: str = "strategies") -> OptimisationResult:
     """Optimise the start schedule of ``lp`` (see module docstring).
 
@@ -373,8 +378,9 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *, coarse_elements:
                 # a refinement: if it needs more than this, the coarse optimum stands
                 sched, st, peak = _solve_stage(lp, fine_c, shape, nlp_settle, interval_s, degree,
                                                sched, runs, linear_solver, progress, "fine",
-                                               True, duration_free, mode, min(max_iter, 80),
-                                               projected)
+                                               True, duration_free, mode,
+                                               min(max_iter, FINE_MAX_ITER), projected,
+                                               backoff_rounds=backoff_rounds)
                 stages.append(st)
                 log(f"  fine: {st.status} in {st.iterations} iterations, {st.wall_time_s:.1f} s")
             except ComputationError as exc:
