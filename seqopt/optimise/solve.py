@@ -58,7 +58,7 @@ class StageStats:
     wall_time_s: float
     objective: float
     size: dict
-    backoff_rounds: int = 0     # re-solves with reversal floors backed off (forward runs)
+    backoff_rounds: int = 0     # re-solves with traction limits backed off (forward runs)
 
 
 @dataclass
@@ -270,6 +270,7 @@ def _solve_stage(lp, compiled: dict, shape, settle_s, interval_s, degree, warm_s
             nlp.opti.set_initial(nlp.opti.lam_g, sol.value(nlp.opti.lam_g))
             nlp.opti.solver("ipopt", plugin, ipopt_options(linear_solver, quiet=True, warm=True,
                                                            max_iter=max_iter))
+            good = (sol, status)
             try:
                 sol = nlp.opti.solve()
             except RuntimeError:
@@ -278,6 +279,9 @@ def _solve_stage(lp, compiled: dict, shape, settle_s, interval_s, degree, warm_s
             status = stats.get("return_status", "unknown")
             iters += int(stats.get("iter_count", 0))
             if not ok or status not in IPOPT_SUCCESS:
+                # the tightened NLP did not solve: the last converged optimum stands, and
+                # the forward check reports what it breaks
+                (sol, status), ok = good, True
                 break
     wall = time.perf_counter() - t0
     plugin.pop("iteration_callback", None)
