@@ -35,10 +35,15 @@ class Violation:
 
 
 def min_tension_limit_N(problem: LoadedProblem, result: SimulationResult) -> np.ndarray:
-    """Least allowed tension per element: the problem's, or the model's sag limit."""
+    """Least allowed tension per element of a run's mesh, N."""
+    return min_tension_on_mesh_N(problem, result.mesh)
+
+
+def min_tension_on_mesh_N(problem: LoadedProblem, mesh) -> np.ndarray:
+    """Least allowed tension per element: the problem's, or the model's sag limit (the
+    tension that keeps the sag between idlers within its fraction, section 2.7), N."""
     if problem.problem.limits.min_tension_N is not None:
-        return np.full(result.mesh.n_elements, problem.problem.limits.min_tension_N)
-    mesh = result.mesh
+        return np.full(mesh.n_elements, problem.problem.limits.min_tension_N)
     return sag_limited_tension_N(mesh.weight_N_per_m, mesh.idler_spacing_m,
                                  mesh.model.sag_limit_fraction)
 

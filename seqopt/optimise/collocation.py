@@ -22,6 +22,7 @@ import numpy as np
 
 from seqopt.model.dynamics import NEVER_S
 from seqopt.physics import profiles
+from seqopt.limits import min_tension_on_mesh_N
 from seqopt.physics import traction as tr
 from seqopt.simulate import CompiledModel
 
@@ -64,6 +65,37 @@ def radau_matrices(degree: int):
         for j in range(degree + 1):
             C[r, j] = np.polyval(dpoly, tau[j])
     return tau, C
+
+
+def traction_bounds(lp, mesh) -> list[tuple[str, float | None, float | None]]:
+    """Each drive's traction bound in the problem, in running order: (kind, cap N, ratio).
+
+    Point contact: the cap is the least of the utilised sliding limit mu_eff F (eq 3.22)
+    and the traction at the slip-fraction bound (eq 3.24), times the wheels, and the
+    drive's rating; no ratio. Pulley: the cap is the rating (or None), and the ratio is
+    the utilisation times (e^(mu theta) - 1), Euler-Eytelwein (eq 3.1), which bounds the
+    traction by the slack-side tension."""
+    from seqopt.model import contact
+
+    lim = lp.problem.limits
+    out = []
+    for name in mesh.drive_names:
+        drv = mesh.drive(name)
+        rated = drv.rated_traction_at_belt_N
+        if drv.kind == "point_contact":
+            cc = contact.wheel_contact(drv)
+            cap = min(lim.traction_utilisation * cc.mu_eff * cc.normal_force_N,
+                      tr.traction_from_slip_fraction_N(lim.max_slip_fraction, cc.normal_force_N,
+                                                       cc.mu_eff)) * drv.point_contact.wheels
+            if rated is not None:
+                cap = min(cap, rated)
+            out.append(("point_contact", cap, None))
+        else:
+            p = drv.pulley
+            ratio = tr.euler_eytelwein_ratio(p.friction_coefficient,
+                                             math.radians(p.wrap_angle_deg)) - 1.0
+            out.append(("pulley", rated, lim.traction_utilisation * ratio))
+    return out
 
 
 class StartNLP:
@@ -293,60 +325,34 @@ class StartNLP:
         ca, opti, lp = self.ca, self.opti, self.lp
         lim = self.pb.limits
         Tr = self.t_ref
-        tmin = lim.min_tension_N
         tmax = lp.max_tension_N
         lo, hi = lp.travel_bounds_m
         for case in self.cases:
             mesh = case.compiled.mesh
             ten = case.outputs["tension"] / Tr
-            if tmin is None:
-                from seqopt.physics.belt import sag_limited_tension_N
-
-                tmin_e = sag_limited_tension_N(mesh.weight_N_per_m, mesh.idler_spacing_m,
-                                               mesh.model.sag_limit_fraction)
-            else:
-                tmin_e = np.full(mesh.n_elements, tmin)
+            tmin_e = min_tension_on_mesh_N(lp, mesh)
             self._constrain("min tension", ca.vec(ten - ca.repmat(ca.DM(tmin_e / Tr), 1, ten.shape[1])) >= 0)
             self._constrain("max tension", ca.vec(ten) <= tmax / Tr)
             xc = case.outputs["xc"]
             self._constrain("take-up travel", opti.bounded(lo, ca.vec(xc), hi))
             Q = case.outputs["traction"] / Tr
             n = mesh.n_elements
-            for k, (name, node) in enumerate(zip(mesh.drive_names, mesh.drive_nodes)):
-                drv = mesh.drive(name)
+            for k, (node, (kind, cap, ratio)) in enumerate(zip(mesh.drive_nodes,
+                                                                traction_bounds(lp, mesh))):
                 q = Q[k, :]
                 lowered = opti.parameter(1, q.shape[1])
                 opti.set_value(lowered, 0.0)
                 case.traction_backoff.append(lowered)
                 q_up = q + lowered  # the driving limit, less its back-off
-                rated = drv.rated_traction_at_belt_N
-                if drv.kind == "point_contact":
-                    from seqopt.model import contact
-
-                    c = contact.wheel_contact(drv)
-                    wheels = drv.point_contact.wheels
-                    cap = min(lim.traction_utilisation * c.mu_eff * c.normal_force_N,
-                              tr.traction_from_slip_fraction_N(lim.max_slip_fraction,
-                                                               c.normal_force_N, c.mu_eff))
-                    cap *= wheels
-                    if rated is not None:
-                        cap = min(cap, rated)
+                case.traction_cap_N.append(cap)  # None: Euler-Eytelwein alone, as run
+                if cap is not None:
                     self._constrain("traction limit", ca.vec(q) >= -cap / Tr)
                     self._constrain("traction limit", ca.vec(q_up) <= cap / Tr)
-                    case.traction_cap_N.append(cap)
-                else:
-                    p = drv.pulley
-                    ratio = tr.euler_eytelwein_ratio(p.friction_coefficient,
-                                                     math.radians(p.wrap_angle_deg)) - 1.0
+                if kind == "pulley":
                     t_out = case.outputs["tension"][node, :] / Tr
                     t_in = case.outputs["tension"][(node - 1) % n, :] / Tr
-                    u = lim.traction_utilisation
-                    case.traction_cap_N.append(rated)  # else Euler-Eytelwein, as run
-                    self._constrain("traction limit", ca.vec(q_up - u * ratio * t_out) <= 0)
-                    self._constrain("traction limit", ca.vec(-q - u * ratio * t_in) <= 0)
-                    if rated is not None:
-                        self._constrain("traction limit", ca.vec(q) >= -rated / Tr)
-                        self._constrain("traction limit", ca.vec(q_up) <= rated / Tr)
+                    self._constrain("traction limit", ca.vec(q_up - ratio * t_out) <= 0)
+                    self._constrain("traction limit", ca.vec(-q - ratio * t_in) <= 0)
                 if lim.min_traction_fraction is not None:
                     # half the allowed reversal: the margin covers the forward run's own
                     # running traction; the back-off covers waves between the points

@@ -33,9 +33,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from seqopt.limits import min_tension_on_mesh_N
 from seqopt.model.dynamics import NEVER_S, PARAMS_PER_DRIVE
+from seqopt.optimise.collocation import traction_bounds
 from seqopt.physics import profiles
-from seqopt.schema.schedule import DriveProfile, Schedule
+from seqopt.schema.schedule import Schedule, schedule_of_breakpoints
 
 #: Clarabel's feasibility and gap tolerances: a warm start needs no more (measured on the
 #: 1 km problem: 1e-8 took 2.5 times as long for a peak 1e-5 lower).
@@ -272,34 +274,6 @@ def sampled_responses(lin: LinearModel, step_s: float, n_intervals: int,
 
 
 # ---------------------------------------------------------------------------- the QP
-def traction_caps_N(lp, mesh) -> list[tuple[str, float | None, float | None]]:
-    """Each drive's traction bound in the problem (N), as the collocation NLP sets it:
-    (kind, symmetric cap for point contacts or the rating, Euler-Eytelwein ratio - 1 times
-    the utilisation for pulleys)."""
-    from seqopt.model import contact
-    from seqopt.physics import traction as tr
-
-    lim = lp.problem.limits
-    out = []
-    for name in mesh.drive_names:
-        drv = mesh.drive(name)
-        rated = drv.rated_traction_at_belt_N
-        if drv.kind == "point_contact":
-            cc = contact.wheel_contact(drv)
-            cap = min(lim.traction_utilisation * cc.mu_eff * cc.normal_force_N,
-                      tr.traction_from_slip_fraction_N(lim.max_slip_fraction, cc.normal_force_N,
-                                                       cc.mu_eff)) * drv.point_contact.wheels
-            if rated is not None:
-                cap = min(cap, rated)
-            out.append(("point_contact", cap, None))
-        else:
-            p = drv.pulley
-            ratio = tr.euler_eytelwein_ratio(p.friction_coefficient,
-                                             math.radians(p.wrap_angle_deg)) - 1.0
-            out.append(("pulley", rated, lim.traction_utilisation * ratio))
-    return out
-
-
 def solve_speed_qp(lp, lins: list[LinearModel], compiled: list, step_s: float, n_intervals: int,
                    Ts_s: float, substeps: int = 1, verbose: bool = False,
                    smoothing: float = SMOOTHING):
@@ -363,13 +337,7 @@ def solve_speed_qp(lp, lins: list[LinearModel], compiled: list, step_s: float, n
         Mt, mt = affine(R.tension, 1.0 / t_ref)
         ten = cp.Variable(n_s * n_el)        # once, then bounded cheaply
         cons += [ten == Mt @ w + mt, ten <= peak]
-        if lim.min_tension_N is None:
-            from seqopt.physics.belt import sag_limited_tension_N
-
-            tmin_e = sag_limited_tension_N(mesh.weight_N_per_m, mesh.idler_spacing_m,
-                                           mesh.model.sag_limit_fraction)
-        else:
-            tmin_e = np.full(n_el, lim.min_tension_N)
+        tmin_e = min_tension_on_mesh_N(lp, mesh)
         limits.append(ten >= np.tile(tmin_e, n_s) / t_ref)
         Mx, mx = affine(R.takeup)
         xc = Mx @ w + mx
@@ -378,7 +346,7 @@ def solve_speed_qp(lp, lins: list[LinearModel], compiled: list, step_s: float, n
         q = cp.Variable(n_s * K)             # sample-major: row j K + k
         cons.append(q == Mq @ w + mq)
         running_traction_N = [d.traction_N for d in steady_tensions(mesh).drives]
-        for k, (kind, cap, ratio) in enumerate(traction_caps_N(lp, mesh)):
+        for k, (kind, cap, ratio) in enumerate(traction_bounds(lp, mesh)):
             qk = q[k::K]
             if cap is not None:
                 limits += [qk <= cap / t_ref, qk >= -cap / t_ref]
@@ -505,23 +473,6 @@ def fit_breakpoints(t_grid_s: np.ndarray, speeds_m_s: np.ndarray, Ts_s: float,
     return x.reshape(K, 4), math.sqrt(cost(x)) * v
 
 
-def schedule_from_breakpoints(lp, drive_names, breakpoints_s: np.ndarray, Ts_s: float,
-                              shape: str, strategy: str = "convex") -> Schedule:
-    """A schedule of the fitted breakpoints (rounded to 1 ms, the PLC's resolution, and
-    kept in order), as :func:`seqopt.optimise.solve.schedule_from_solution` makes one."""
-    drives = []
-    for name, T in zip(drive_names, breakpoints_s):
-        T0, T1, T2, Tf = (round(float(x), 3) for x in T)
-        T0 = max(T0, 0.0)
-        T1 = max(T1, T0)
-        T2 = max(T2, T1)
-        Tf = min(max(Tf, T2), Ts_s)
-        drives.append(DriveProfile(name=name, T0_s=T0, T1_s=T1, T2_s=T2, Tf_s=Tf, Ts_s=Ts_s,
-                                   creep_speed_m_s=lp.problem.start.creep_speed_m_s,
-                                   speed_m_s=lp.speed_m_s, shape=shape))
-    return Schedule(model=lp.model.meta.name, strategy=strategy, drives=drives)
-
-
 def convex_warm_start(lp, compiled: dict, shape: str | None = None, interval_s: float = 0.5,
                       settle_s: float | None = None, substeps: int = 1, verbose: bool = False) -> ConvexStart:
     """The convex stage on the compiled loading cases ``compiled`` ({case: CompiledModel}):
@@ -549,7 +500,9 @@ def convex_warm_start(lp, compiled: dict, shape: str | None = None, interval_s: 
     grid = np.arange(N + 1) * h
     T, rms = fit_breakpoints(grid, speeds, Ts, pb.start.creep_speed_m_s, lp.speed_m_s, shape,
                              pb.decision, duration_free=pb.decision.min_duration_s is not None)
-    sched = schedule_from_breakpoints(lp, cases[0].mesh.drive_names, T, Ts, shape)
+    sched = schedule_of_breakpoints(lp.model.meta.name, cases[0].mesh.drive_names, T, Ts,
+                                    lp.problem.start.creep_speed_m_s, lp.speed_m_s, shape,
+                                    strategy="convex")
     t3 = time.perf_counter()
     return ConvexStart(schedule=sched, status=status, t_grid_s=grid, qp_speed_m_s=speeds,
                        qp_peak_tension_N=peak_N, qp_objective=obj, linearise_time_s=t1 - t0,

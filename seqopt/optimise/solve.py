@@ -36,7 +36,7 @@ from seqopt.errors import ComputationError
 from seqopt.limits import check_limits, drive_distance_spread
 from seqopt.optimise.collocation import StartNLP
 from seqopt.schema.problem import LoadedProblem
-from seqopt.schema.schedule import DriveProfile, Schedule
+from seqopt.schema.schedule import Schedule, schedule_of_breakpoints
 from seqopt.simulate import SimulationResult, compile_model, simulate
 
 PEAK_AGREEMENT = 0.02       # collocation against forward peak tension
@@ -101,18 +101,9 @@ def ipopt_options(linear_solver: str = "mumps", quiet: bool = True, max_iter: in
 
 
 def schedule_from_solution(nlp: StartNLP, values, strategy: str = "optimised") -> Schedule:
-    """The breakpoint solution as a schedule (rounded to 1 ms, the PLC's resolution, and
-    made to hold the order the NLP imposes up to its tolerance)."""
-    drives = []
-    for name, T in zip(nlp.drive_names, values):
-        T0, T1, T2, Tf = (round(float(x), 3) for x in T)
-        T0 = max(T0, 0.0)
-        T1 = max(T1, T0)
-        T2 = max(T2, T1)
-        Tf = min(max(Tf, T2), nlp.Ts)
-        drives.append(DriveProfile(name=name, T0_s=T0, T1_s=T1, T2_s=T2, Tf_s=Tf, Ts_s=nlp.Ts,
-                                   creep_speed_m_s=nlp.vc, speed_m_s=nlp.v, shape=nlp.shape))
-    return Schedule(model=nlp.lp.model.meta.name, strategy=strategy, drives=drives)
+    """The breakpoint solution as a schedule (see :func:`schedule_of_breakpoints`)."""
+    return schedule_of_breakpoints(nlp.lp.model.meta.name, nlp.drive_names, values, nlp.Ts,
+                                   nlp.vc, nlp.v, nlp.shape, strategy)
 
 
 def _objective_of_runs(lp: LoadedProblem, runs: list[SimulationResult]) -> float:

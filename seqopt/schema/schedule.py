@@ -109,3 +109,22 @@ def concurrent_schedule(model: ConveyorModel) -> Schedule:
                            speed_m_s=v, shape=ref.shape)
               for d in model.drives_in_running_order()]
     return Schedule(model=model.meta.name, strategy="concurrent", drives=drives)
+
+
+def schedule_of_breakpoints(model_name: str, drive_names, breakpoints_s, Ts_s: float,
+                            creep_speed_m_s: float, speed_m_s: float, shape: str,
+                            strategy: str = "optimised") -> Schedule:
+    """A schedule of computed breakpoints (rows T0, T1, T2, Tf in s per drive), rounded to
+    1 ms, the PLC's resolution, and made to hold the order T0 <= T1 <= T2 <= Tf <= Ts that
+    a solver imposes only up to its tolerance."""
+    drives = []
+    for name, T in zip(drive_names, breakpoints_s):
+        T0, T1, T2, Tf = (round(float(x), 3) for x in T)
+        T0 = max(T0, 0.0)
+        T1 = max(T1, T0)
+        T2 = max(T2, T1)
+        Tf = min(max(Tf, T2), Ts_s)
+        drives.append(DriveProfile(name=name, T0_s=T0, T1_s=T1, T2_s=T2, Tf_s=Tf, Ts_s=Ts_s,
+                                   creep_speed_m_s=creep_speed_m_s, speed_m_s=speed_m_s,
+                                   shape=shape))
+    return Schedule(model=model_name, strategy=strategy, drives=drives)
