@@ -170,7 +170,8 @@ class BeltDynamics:
     def _table_reference(self, t, p, k):
         """Speed (m/s) and acceleration (m/s^2) of drive k's acceleration table at t: the
         free-form profile a(t) = a_i on (i h, (i + 1) h], v(t) = sum_i a_i clip(t - i h,
-        0, h).
+        0, h) (the optimiser's alternative to the breakpoint profile of Fig. 6.21, physics
+        notes section 7).
 
         Intervals are closed on the right because Radau collocation puts a point at each
         interval's end, where the interval's own acceleration must hold."""

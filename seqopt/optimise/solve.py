@@ -250,8 +250,9 @@ def _solve_stage(lp, compiled: dict, shape, settle_s, interval_s, degree, warm_s
             and nlp.mode == "breakpoints"):
         # the traction limits hold at the collocation points; make them hold between
         for rounds in range(1, backoff_rounds + 1):
-            runs = [simulate(lp.model, schedule_from_solution(nlp, [sol.value(T) for T in nlp.T]),
-                             case, compiled=c, settle_s=settle_s) for case, c in compiled.items()]
+            found = schedule_from_solution(nlp, [sol.value(T) for T in nlp.T])
+            runs = [simulate(lp.model, found, case, compiled=c, settle_s=settle_s)
+                    for case, c in compiled.items()]
             if not any(v.limit in BACKED_OFF for r in runs
                        for v in check_limits(lp, r, tolerance=LIMIT_TOLERANCE)):
                 rounds -= 1
