@@ -9,8 +9,14 @@ are the analytic start profile of the breakpoints (``physics.profiles.start_posi
 resolved by a polynomial. In the free-form parametrisation they are free states driven by
 a piecewise-constant acceleration per interval instead.
 
-Everything is scaled: states by their natural sizes (displacement by the start distance,
-speed by the running speed, forces by the take-up's span tension), constraints likewise.
+Everything is scaled: states by their natural sizes, constraints likewise. In breakpoint
+mode the belt's and the pouch masses' displacements and speeds are collocated relative to
+the drives' mean profile under a reference schedule (the warm start), in metres and m/s:
+the forces depend on how far a node is from its neighbours and drives, millimetres that
+would be the fifth digit of an absolute displacement. The free-form mode, and the fallback
+formulation of :mod:`seqopt.optimise.solve`, scale absolute states (displacement by the
+start distance, speed by the running speed); forces are scaled by the take-up's span
+tension throughout.
 """
 
 from __future__ import annotations
@@ -26,6 +32,10 @@ from seqopt.limits import min_tension_on_mesh_N
 from seqopt.physics import traction as tr
 from seqopt.simulate import CompiledModel
 
+# scales of the states collocated relative to the drives' mean profile (breakpoint mode)
+RELATIVE_POSITION_SCALE_M = 1.0    # about the take-up's travel and the belt's stretch
+RELATIVE_SPEED_SCALE_M_S = 1.0     # about the creep speed and the waves' speed swings
+
 
 @dataclass
 class CaseGrid:
@@ -39,6 +49,10 @@ class CaseGrid:
     scale: np.ndarray           # state scales
     running_traction_N: np.ndarray
     running_tension_N: np.ndarray
+    # breakpoint mode: 1 where a free state is collocated relative to the drives' mean
+    # profile (positions: x, xs; speeds: v, vs), 0 where absolute
+    relative_x: np.ndarray = None
+    relative_v: np.ndarray = None
     Z: object = None            # MX, scaled free states at collocation points (n_free x N d)
     A: object = None            # MX, drive accelerations per interval (free-form mode)
     outputs: dict = field(default_factory=dict)
@@ -109,7 +123,8 @@ class StartNLP:
                  interval_s: float = 0.25, degree: int = 3, settle_s: float | None = None,
                  shape: str | None = None, duration_free: bool = False,
                  fixed_schedule=None, trust_schedule=None, trust_s: float = 0.5,
-                 map_threads: int = 1):
+                 map_threads: int = 1, relative_states: bool = True,
+                 reference_schedule=None):
         """``fixed_schedule``: build only the collocated dynamics of that schedule (its
         breakpoints as parameters, no limits, no objective): solving it projects a
         trajectory onto the collocation scheme, the warm start of a finer stage."""
@@ -119,6 +134,12 @@ class StartNLP:
         # > 1: evaluate the model over the collocation points in that many threads (only
         # meaningful without expand, which inlines the map into one SX graph)
         self.map_threads = map_threads
+        # breakpoint mode: belt and pouch states relative to the drives' mean profile
+        # under a fixed schedule (numbers: relative to the decision variables instead,
+        # every state would depend on every breakpoint, and the KKT system fills in)
+        self.relative_states = relative_states
+        ref = reference_schedule or fixed_schedule or trust_schedule or problem.reference_schedule()
+        self.reference_breakpoints = [[d.T0_s, d.T1_s, d.T2_s, d.Tf_s] for d in ref.drives]
         self.lp = problem
         self.pb = problem.problem
         self.mode = mode
@@ -195,16 +216,31 @@ class StartNLP:
         free = np.array([i for i in range(n) if i not in fixed])
         scale = np.ones(n)
         dist = max(self.v * self.Ts / 2.0, 1.0)
-        scale[sl["x"]] = dist
-        scale[sl["xs"]] = dist
-        scale[sl["v"]] = self.v
-        scale[sl["vs"]] = self.v
+        relative = self.mode == "breakpoints" and self.relative_states
+        rel_x, rel_v = np.zeros(n), np.zeros(n)
+        if relative:
+            # Belt nodes and pouch masses move with the drives; what sets the forces is
+            # how far they are from them (the pouch shear: 1.25e7 N/m, 5 kN in 0.4 mm).
+            # Collocated as absolute positions scaled by the start distance, those mm were
+            # the 5th digit of a variable and IPOPT wandered for 100+ iterations.
+            for key in ("x", "xs"):
+                rel_x[sl[key]] = 1.0
+                scale[sl[key]] = RELATIVE_POSITION_SCALE_M
+            for key in ("v", "vs"):
+                rel_v[sl[key]] = 1.0
+                scale[sl[key]] = RELATIVE_SPEED_SCALE_M_S
+        else:
+            scale[sl["x"]] = dist
+            scale[sl["xs"]] = dist
+            scale[sl["v"]] = self.v
+            scale[sl["vs"]] = self.v
         scale[sl["F"]] = self.t_ref
         scale[sl["xc"]] = max(1.0, 0.25 * (dyn.travel_max_m - dyn.travel_min_m))
         scale[sl["vc"]] = 0.5
         st = steady_tensions(compiled.mesh)
         return CaseGrid(loading=compiled.mesh.loading, compiled=compiled, free=free,
                         drive_x=drive_x, drive_v=drive_v, scale=scale,
+                        relative_x=rel_x[free], relative_v=rel_v[free],
                         running_traction_N=np.array([d.traction_N for d in st.drives]),
                         running_tension_N=st.element_tension_N)
 
@@ -275,8 +311,8 @@ class StartNLP:
         # analytic profile, anything else fixed at rest; assembled by a row permutation so
         # that no dense projection enters the graph
         t_row = ca.DM(self.t_col).T
-        blocks = [ca.repmat(ca.DM(case.scale[case.free]), 1, Nd) * case.Z]
-        order = list(case.free)
+        free_abs = ca.repmat(ca.DM(case.scale[case.free]), 1, Nd) * case.Z
+        rate = 0  # d/dt of the offset of the relative states
         if self.mode == "breakpoints":
             rows = []
             for k in range(self.K):
@@ -287,6 +323,14 @@ class StartNLP:
                 T = self.T[k]
                 rows.append(profiles.start_speed_m_s(t_row, T[0], T[1], T[2], T[3], self.vc,
                                                      self.v, self.shape))
+            x_ref, v_ref, a_ref = (ca.DM(r).T for r in self._reference_motion(self.t_col))
+            mx = ca.sparsify(ca.DM(case.relative_x))
+            mv = ca.sparsify(ca.DM(case.relative_v))
+            free_abs = free_abs + ca.mtimes(mx, x_ref) + ca.mtimes(mv, v_ref)
+            rate = ca.mtimes(mx, v_ref) + ca.mtimes(mv, a_ref)
+        blocks = [free_abs]
+        order = list(case.free)
+        if self.mode == "breakpoints":
             blocks.append(ca.vertcat(*rows))
             order += list(case.drive_x) + list(case.drive_v)
         rest_rows = np.setdiff1d(np.arange(n), order)
@@ -298,22 +342,37 @@ class StartNLP:
         ode_map = self._map(case.compiled.ode, Nd)
         P = ca.repmat(p, 1, Nd)
         F = ode_map(t_row, Y, P)
-        # collocation equations, scaled by the state scales
+        # collocation equations, scaled by the state scales (the offsets start at rest: 0)
         Sf = ca.DM(case.scale[case.free])
         z0 = ca.DM(y0[case.free] / case.scale[case.free])
         d = self.degree
+        Ff = F[list(case.free), :] - rate
         for i in range(self.N):
             start = z0 if i == 0 else case.Z[:, i * d - 1]
             pts = case.Z[:, i * d:(i + 1) * d]
             Xi = ca.horzcat(start, pts)
             deriv = ca.mtimes(Xi, ca.DM(self.C[:, 1:]))
-            fi = F[list(case.free), i * d:(i + 1) * d]
+            fi = Ff[:, i * d:(i + 1) * d]
             self._constrain("dynamics", ca.vec(deriv - self.h * fi / ca.repmat(Sf, 1, d)) == 0)
         out_map = self._map(case.compiled.out, Nd)
         tension, traction, vref, xc = out_map(t_row, Y, P)
         case.outputs = {"tension": tension, "traction": traction, "xc": xc, "Y": Y}
         # warm-start-friendly initial values: rest
         opti.set_initial(case.Z, np.tile(z0.full(), (1, Nd)))
+
+    def _reference_motion(self, t):
+        """Mean position (m), speed (m/s) and acceleration (m/s^2) of the drives'
+        profiles under the reference schedule at times ``t`` (arrays): the moving frame
+        of the relative states."""
+        args = (self.vc, self.v, self.shape)
+        breakpoints = self.reference_breakpoints
+        x = sum(profiles.start_position_m(t, T[0], T[1], T[2], T[3], *args)
+                for T in breakpoints) / self.K
+        v = sum(profiles.start_speed_m_s(t, T[0], T[1], T[2], T[3], *args)
+                for T in breakpoints) / self.K
+        a = sum(profiles.start_acceleration_m_s2(t, T[0], T[1], T[2], T[3], *args)
+                for T in breakpoints) / self.K
+        return x, v, a
 
     def _map(self, f, n):
         if self.map_threads > 1:
@@ -332,7 +391,10 @@ class StartNLP:
             ten = case.outputs["tension"] / Tr
             tmin_e = min_tension_on_mesh_N(lp, mesh)
             self._constrain("min tension", ca.vec(ten - ca.repmat(ca.DM(tmin_e / Tr), 1, ten.shape[1])) >= 0)
-            self._constrain("max tension", ca.vec(ten) <= tmax / Tr)
+            if not self.pb.objective.peak_tension > 0:
+                # otherwise the peak variable carries the rating (ten <= peak <= rating):
+                # a second row per point would only enlarge the KKT system
+                self._constrain("max tension", ca.vec(ten) <= tmax / Tr)
             xc = case.outputs["xc"]
             self._constrain("take-up travel", opti.bounded(lo, ca.vec(xc), hi))
             Q = case.outputs["traction"] / Tr
@@ -483,6 +545,20 @@ class StartNLP:
         return worst
 
     # ------------------------------------------------------------------ warm start
+    def objective_scale(self) -> float:
+        """IPOPT's objective scaling factor for this NLP.
+
+        An epigraph objective (the peak tension below a variable ``peak``, one row per
+        element and collocation point) has gradient 1 in ``peak``, while the barrier pulls
+        it up with about mu x rows / slack. At IPOPT's initial mu (0.1), with slacks of
+        half the reference tension, the pull wins by rows / 5 and ``peak`` ran to its
+        bound for the first 100-150 iterations; scaled by that ratio it does not
+        (40 elements: 684 to 116 iterations in one measured pair).
+        """
+        rows = sum(b - a for group, spans in self.groups.items()
+                   if group.endswith("(objective)") for a, b in spans)
+        return max(1.0, rows / 5.0)
+
     def warm_start(self, schedule, results):
         """Initial guess from a schedule and its forward simulations (one per case)."""
         opti = self.opti
@@ -493,7 +569,12 @@ class StartNLP:
             X = res.states
             t = res.t_s
             Yi = np.vstack([np.interp(self.t_col, t, X[i]) for i in range(X.shape[0])])
-            opti.set_initial(case.Z, Yi[case.free] / case.scale[case.free, None])
+            Yf = Yi[case.free]
+            if self.mode == "breakpoints":
+                x_ref, v_ref, _ = self._reference_motion(self.t_col)
+                Yf = (Yf - np.outer(case.relative_x, x_ref)
+                      - np.outer(case.relative_v, v_ref))
+            opti.set_initial(case.Z, Yf / case.scale[case.free, None])
             if self.mode == "free" and case is self.cases[0]:
                 acc = np.vstack([np.interp(np.arange(self.N) * self.h + 0.5 * self.h, t,
                                            np.gradient(X[i], t)) for i in case.drive_v])

@@ -45,6 +45,7 @@ DISPLACEMENT_TOLERANCE = 1e-3
 FINE_MAX_ITER = 200          # a refinement that needs more leaves the coarse optimum standing
 # limits the back-off rounds tighten where the forward run breaks them between points
 BACKED_OFF = ("traction", "slip_fraction", "traction_reversal")
+BACKOFF_MU_INIT = 1e-2       # initial barrier of a back-off re-solve (measured, see there)
 
 IPOPT_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
@@ -59,6 +60,30 @@ class StageStats:
     objective: float
     size: dict
     backoff_rounds: int = 0     # re-solves with traction limits backed off (forward runs)
+    formulation: str = ""       # the NLP formulation that solved it (see FORMULATIONS)
+    failed_attempts: list = field(default_factory=list)  # formulations tried before, why
+
+
+@dataclass(frozen=True)
+class Formulation:
+    """How the NLP is posed to IPOPT (the problem is the same).
+
+    ``relative_states``: belt and pouch states collocated relative to the drives' mean
+    profile (:class:`StartNLP`); ``objective_scaled``: IPOPT's objective scaled by
+    :meth:`StartNLP.objective_scale`.
+    """
+
+    name: str
+    relative_states: bool
+    objective_scaled: bool
+
+
+# Tried in order; the next only when one does not converge. On the 1 km problem at 40
+# elements the first took 176 iterations without a back-off round (the second: 684, three
+# rounds); on the two-drive smoke problem with a reversal limit the first did not
+# converge in 500 iterations and the second did in 49. Both are measured in the README.
+FORMULATIONS = (Formulation("relative, scaled objective", True, True),
+                Formulation("absolute", False, False))
 
 
 @dataclass
@@ -82,21 +107,28 @@ class OptimisationResult:
 
 
 def ipopt_options(linear_solver: str = "mumps", quiet: bool = True, max_iter: int = 500,
-                  warm: bool = False) -> dict:
+                  warm: bool = False, objective_scale: float = 1.0,
+                  mu_init: float | None = None) -> dict:
     """IPOPT settings measured on this problem family (benchmarks/bench_optimise.py).
 
     MUMPS stalls in its first factorisation here unless its MC64 permutation and scaling
     are off (``mumps_permuting_scaling``/``mumps_scaling`` = 0); SPRAL works but each
-    iteration took about five times as long.
+    iteration took about five times as long. ``objective_scale``: IPOPT's
+    ``obj_scaling_factor`` (see :meth:`StartNLP.objective_scale`). ``mu_init`` overrides
+    the initial barrier parameter.
     """
     opts = {"max_iter": max_iter, "tol": 1e-6, "acceptable_tol": 1e-4,
             "acceptable_iter": 10, "print_level": 0 if quiet else 5,
             "linear_solver": linear_solver, "sb": "yes"}
     if linear_solver == "mumps":
         opts.update(mumps_permuting_scaling=0, mumps_scaling=0)
+    if objective_scale != 1.0:
+        opts["obj_scaling_factor"] = float(objective_scale)
     if warm:
         # near the optimum already: a smaller barrier and a gentler push off the bounds
         opts.update(mu_init=1e-3, bound_push=1e-4, bound_frac=1e-4)
+    if mu_init is not None:
+        opts["mu_init"] = mu_init
     return opts
 
 
@@ -199,7 +231,7 @@ def _IterationCallback(nlp, stage, report, state):
 
 
 def project(lp, compiled: dict, shape, settle_s, interval_s, degree, sched, runs,
-            linear_solver):
+            linear_solver, relative_states: bool = True):
     """The collocated trajectory of a fixed schedule: Newton's method on the collocation
     equations alone (IPOPT on a square system), started from forward simulations.
 
@@ -208,7 +240,8 @@ def project(lp, compiled: dict, shape, settle_s, interval_s, degree, sched, runs
     undoing them. The projection removes them in a few iterations.
     """
     nlp = StartNLP(lp, list(compiled.values()), mode="breakpoints", interval_s=interval_s,
-                   degree=degree, settle_s=settle_s, shape=shape, fixed_schedule=sched)
+                   degree=degree, settle_s=settle_s, shape=shape, fixed_schedule=sched,
+                   relative_states=relative_states)
     nlp.warm_start(sched, runs)
     nlp.opti.solver("ipopt", {"expand": True, "print_time": False},
                     ipopt_options(linear_solver, quiet=True, max_iter=50))
@@ -221,15 +254,51 @@ def project(lp, compiled: dict, shape, settle_s, interval_s, degree, sched, runs
 
 def _solve_stage(lp, compiled: dict, shape, settle_s, interval_s, degree, warm_sched, warm_runs,
                  linear_solver, progress, stage, warm, duration_free, mode, max_iter=500,
-                 projected=None, backoff_rounds=0):
+                 project_first=False, backoff_rounds=0, log=None,
+                 formulations=FORMULATIONS):
+    """One stage, in the first of ``formulations`` that converges; raises the last one's
+    :class:`ComputationError` when none does."""
+    log = log or (lambda msg: None)
+    failed = []
+    for form in formulations:
+        t0 = time.perf_counter()
+        try:
+            sched, st, peak = _solve_formulation(
+                lp, compiled, shape, settle_s, interval_s, degree, warm_sched, warm_runs,
+                linear_solver, progress, stage, warm, duration_free, mode, max_iter,
+                project_first, backoff_rounds, form, log)
+        except ComputationError as exc:
+            failed.append({"formulation": form.name, "error": str(exc),
+                           "wall_time_s": time.perf_counter() - t0})
+            log(f"  {stage}: {form.name} did not converge ({exc})")
+            if form is formulations[-1]:
+                raise
+            continue
+        st.failed_attempts = failed
+        st.wall_time_s += sum(f["wall_time_s"] for f in failed)
+        return sched, st, peak
+
+
+def _solve_formulation(lp, compiled, shape, settle_s, interval_s, degree, warm_sched, warm_runs,
+                       linear_solver, progress, stage, warm, duration_free, mode, max_iter,
+                       project_first, backoff_rounds, form: Formulation, log):
+    projected = None
+    if project_first and mode == "breakpoints":
+        t0 = time.perf_counter()
+        projected = project(lp, compiled, shape, settle_s, interval_s, degree, warm_sched,
+                            warm_runs, linear_solver, form.relative_states)
+        log(f"  projection onto the {stage} grid: {time.perf_counter() - t0:.1f} s")
     nlp = StartNLP(lp, list(compiled.values()), mode=mode, interval_s=interval_s, degree=degree,
                    settle_s=settle_s, shape=shape, duration_free=duration_free,
-                   trust_schedule=warm_sched if warm else None)
+                   trust_schedule=warm_sched if warm else None,
+                   relative_states=form.relative_states, reference_schedule=warm_sched)
     nlp.warm_start(warm_sched, warm_runs)
     if projected is not None:
         for case, Z in zip(nlp.cases, projected):
             nlp.opti.set_initial(case.Z, Z)
-    opts = ipopt_options(linear_solver, quiet=True, warm=warm, max_iter=max_iter)
+    scale = nlp.objective_scale() if form.objective_scaled else 1.0
+    opts = ipopt_options(linear_solver, quiet=True, warm=warm, max_iter=max_iter,
+                         objective_scale=scale)
     cb_state = {"it": 0}
     plugin = {"expand": True, "print_time": False}
     if progress is not None:
@@ -260,8 +329,12 @@ def _solve_stage(lp, compiled: dict, shape, settle_s, interval_s, degree, warm_s
             nlp.back_off(sol, runs)
             nlp.opti.set_initial(sol.value_variables())
             nlp.opti.set_initial(nlp.opti.lam_g, sol.value(nlp.opti.lam_g))
-            nlp.opti.solver("ipopt", plugin, ipopt_options(linear_solver, quiet=True, warm=True,
-                                                           max_iter=max_iter))
+            # the tightened rows start violated: with the barrier of a warm start (1e-3)
+            # IPOPT crept for 100+ iterations at 200 elements; 1e-2 leaves it room
+            nlp.opti.solver("ipopt", plugin,
+                            ipopt_options(linear_solver, quiet=True, warm=True,
+                                          max_iter=max_iter, objective_scale=scale,
+                                          mu_init=BACKOFF_MU_INIT))
             good = (sol, status)
             try:
                 sol = nlp.opti.solve()
@@ -291,7 +364,7 @@ def _solve_stage(lp, compiled: dict, shape, settle_s, interval_s, degree, warm_s
     st = StageStats(stage=stage, elements=next(iter(compiled.values())).mesh.n_elements,
                     status=status, iterations=iters, wall_time_s=wall,
                     objective=float(sol.value(nlp.opti.f)), size=nlp.size(),
-                    backoff_rounds=rounds)
+                    backoff_rounds=rounds, formulation=form.name)
     return sched, st, peak
 
 
@@ -358,25 +431,25 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *, coarse_elements:
         sched, st, peak = _solve_stage(lp, coarse_c, shape, nlp_settle, interval_s, degree,
                                        warm, warm_runs, linear_solver, progress, "coarse",
                                        False, duration_free, mode, max_iter,
-                                       backoff_rounds=backoff_rounds)
+                                       backoff_rounds=backoff_rounds, log=log)
         stages.append(st)
+        # a refinement is posed as its coarse stage was, and not retried otherwise: if it
+        # fails, the coarse optimum stands
+        coarse_form = tuple(f for f in FORMULATIONS if f.name == st.formulation)
         log(f"  coarse: {st.status} in {st.iterations} iterations ({st.backoff_rounds} "
             f"back-off rounds), {st.wall_time_s:.1f} s")
         if refine and coarse_c is not fine_c:
             runs = [simulate(lp.model, sched, case, compiled=c, settle_s=nlp_settle)
                     for case, c in fine_c.items()]
             t0 = time.perf_counter()
-            projected = project(lp, fine_c, shape, nlp_settle, interval_s, degree, sched, runs,
-                                linear_solver) if mode == "breakpoints" else None
-            log(f"  projection onto the fine grid: {time.perf_counter() - t0:.1f} s")
-            t0 = time.perf_counter()
             try:
                 # a refinement: if it needs more than this, the coarse optimum stands
                 sched, st, peak = _solve_stage(lp, fine_c, shape, nlp_settle, interval_s, degree,
                                                sched, runs, linear_solver, progress, "fine",
                                                True, duration_free, mode,
-                                               min(max_iter, FINE_MAX_ITER), projected,
-                                               backoff_rounds=backoff_rounds)
+                                               min(max_iter, FINE_MAX_ITER), True,
+                                               backoff_rounds=backoff_rounds, log=log,
+                                               formulations=coarse_form)
                 stages.append(st)
                 log(f"  fine: {st.status} in {st.iterations} iterations, {st.wall_time_s:.1f} s")
             except ComputationError as exc:
@@ -489,7 +562,8 @@ def free_form_gap(lp: LoadedProblem, elements: int | None = None, interval_s: fl
                        settle_s=settle)
         nlp.warm_start(sched, runs)
         nlp.opti.solver("ipopt", {"expand": True, "print_time": False},
-                        ipopt_options(linear_solver, quiet=True))
+                        ipopt_options(linear_solver, quiet=True,
+                                      objective_scale=nlp.objective_scale()))
         t0 = time.perf_counter()
         try:
             sol = nlp.opti.solve()
