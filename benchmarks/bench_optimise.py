@@ -22,15 +22,26 @@ import sys
 import time
 
 
-def forward_time_s(lp, elements) -> float:
+def forward_time_s(lp, elements) -> tuple[float, float]:
+    """One forward run of the concurrent start per loading case: with building the model,
+    and again on the built model (best of three)."""
     from seqopt.simulate import compile_model, simulate
 
     t0 = time.perf_counter()
+    built = {}
     for case in lp.problem.loading:
-        c = compile_model(lp.model, case, elements)
-        simulate(lp.model, lp.reference_schedule(), case, compiled=c,
+        built[case] = compile_model(lp.model, case, elements)
+        simulate(lp.model, lp.reference_schedule(), case, compiled=built[case],
                  settle_s=lp.problem.decision.settle_s)
-    return time.perf_counter() - t0
+    with_build = time.perf_counter() - t0
+    runs = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for case, c in built.items():
+            simulate(lp.model, lp.reference_schedule(), case, compiled=c,
+                     settle_s=lp.problem.decision.settle_s)
+        runs.append(time.perf_counter() - t0)
+    return with_build, min(runs)
 
 
 def solver_study(lp, elements: int, iterations: int) -> list[dict]:
@@ -84,13 +95,18 @@ def main(argv=None) -> int:
     lp = load_problem(args.problem)
     rows = []
     for n in [int(x) for x in args.elements.split(",")]:
-        fwd = forward_time_s(lp, n)
+        fwd, fwd_built = forward_time_s(lp, n)
         res = optimise(lp, n, coarse_elements=n if args.direct else 40)
         rows.append({"elements": n, "optimise_s": res.wall_time_s, "forward_s": fwd,
+                     "forward_built_s": fwd_built,
                      "ratio_to_forward": res.wall_time_s / fwd,
+                     "ratio_to_built_forward": res.wall_time_s / fwd_built,
                      "stages": [{"stage": s.stage, "elements": s.elements,
                                  "iterations": s.iterations, "wall_s": s.wall_time_s,
-                                 "variables": s.size["variables"]} for s in res.stages],
+                                 "backoff_rounds": s.backoff_rounds,
+                                 "formulation": s.formulation,
+                                 "variables": s.size.get("variables")} for s in res.stages],
+                     "peak_tension_kN": res.collocation_peak_N / 1e3,
                      "verified": res.verification["passed"]})
     out = {"problem": args.problem, "direct": args.direct, "runs": rows}
     if args.solver_study:
@@ -104,8 +120,9 @@ def main(argv=None) -> int:
         stages = "; ".join(f"{s['stage']} {s['elements']} el: {s['iterations']} it, "
                            f"{s['wall_s']:.1f} s" for s in r["stages"])
         print(f"  {r['elements']:>4} elements: optimise {r['optimise_s']:.1f} s = "
-              f"{r['ratio_to_forward']:.0f} forward runs ({r['forward_s']:.2f} s each); "
-              f"{stages}; verified {r['verified']}")
+              f"{r['ratio_to_forward']:.0f} forward runs ({r['forward_s']:.2f} s each with "
+              f"the model's build), {r['ratio_to_built_forward']:.0f} on a built model "
+              f"({r['forward_built_s']:.3f} s); {stages}; verified {r['verified']}")
     for r in out.get("solver_study", []):
         print(f"  {r['setup']:>22}: {r['iterations']} iterations in {r['wall_s']:.1f} s "
               f"({r['variables']} variables)")

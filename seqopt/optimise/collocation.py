@@ -323,11 +323,13 @@ class StartNLP:
                 T = self.T[k]
                 rows.append(profiles.start_speed_m_s(t_row, T[0], T[1], T[2], T[3], self.vc,
                                                      self.v, self.shape))
-            x_ref, v_ref, a_ref = (ca.DM(r).T for r in self._reference_motion(self.t_col))
+            x_ref, v_ref = self._reference_motion(self.t_col)
             mx = ca.sparsify(ca.DM(case.relative_x))
             mv = ca.sparsify(ca.DM(case.relative_v))
-            free_abs = free_abs + ca.mtimes(mx, x_ref) + ca.mtimes(mv, v_ref)
-            rate = ca.mtimes(mx, v_ref) + ca.mtimes(mv, a_ref)
+            free_abs = (free_abs + ca.mtimes(mx, ca.DM(x_ref).T)
+                        + ca.mtimes(mv, ca.DM(v_ref).T))
+            rate = (ca.mtimes(mx, ca.DM(self._collocated_rate(x_ref)).T)
+                    + ca.mtimes(mv, ca.DM(self._collocated_rate(v_ref)).T))
         blocks = [free_abs]
         order = list(case.free)
         if self.mode == "breakpoints":
@@ -361,18 +363,29 @@ class StartNLP:
         opti.set_initial(case.Z, np.tile(z0.full(), (1, Nd)))
 
     def _reference_motion(self, t):
-        """Mean position (m), speed (m/s) and acceleration (m/s^2) of the drives'
-        profiles under the reference schedule at times ``t`` (arrays): the moving frame
-        of the relative states."""
+        """Mean position (m) and speed (m/s) of the drives' profiles under the reference
+        schedule at times ``t`` (arrays): the moving frame of the relative states."""
         args = (self.vc, self.v, self.shape)
         breakpoints = self.reference_breakpoints
         x = sum(profiles.start_position_m(t, T[0], T[1], T[2], T[3], *args)
                 for T in breakpoints) / self.K
         v = sum(profiles.start_speed_m_s(t, T[0], T[1], T[2], T[3], *args)
                 for T in breakpoints) / self.K
-        a = sum(profiles.start_acceleration_m_s2(t, T[0], T[1], T[2], T[3], *args)
-                for T in breakpoints) / self.K
-        return x, v, a
+        return x, v
+
+    def _collocated_rate(self, values: np.ndarray) -> np.ndarray:
+        """d/dt, at the collocation points, of the collocation polynomials through a
+        frame's values (0 at rest at t = 0). Subtracting this rather than the frame's
+        exact derivative keeps the relative formulation the same discrete equations as
+        the absolute one, only better scaled; the exact derivative carries the profile's
+        kinks into the relative states (measured: 2.8 times the tension error)."""
+        d = self.degree
+        out = np.empty_like(values)
+        for i in range(self.N):
+            start = 0.0 if i == 0 else values[i * d - 1]
+            pts = np.concatenate([[start], values[i * d:(i + 1) * d]])
+            out[i * d:(i + 1) * d] = pts @ self.C[:, 1:] / self.h
+        return out
 
     def _map(self, f, n):
         if self.map_threads > 1:
@@ -552,8 +565,9 @@ class StartNLP:
         element and collocation point) has gradient 1 in ``peak``, while the barrier pulls
         it up with about mu x rows / slack. At IPOPT's initial mu (0.1), with slacks of
         half the reference tension, the pull wins by rows / 5 and ``peak`` ran to its
-        bound for the first 100-150 iterations; scaled by that ratio it does not
-        (40 elements: 684 to 116 iterations in one measured pair).
+        bound for the first 100-150 iterations; scaled by about that ratio it did not
+        (1 km problem, 40 elements, absolute states, one run each: 684 iterations
+        unscaled, 160 scaled by 1000).
         """
         rows = sum(b - a for group, spans in self.groups.items()
                    if group.endswith("(objective)") for a, b in spans)
@@ -571,7 +585,7 @@ class StartNLP:
             Yi = np.vstack([np.interp(self.t_col, t, X[i]) for i in range(X.shape[0])])
             Yf = Yi[case.free]
             if self.mode == "breakpoints":
-                x_ref, v_ref, _ = self._reference_motion(self.t_col)
+                x_ref, v_ref = self._reference_motion(self.t_col)
                 Yf = (Yf - np.outer(case.relative_x, x_ref)
                       - np.outer(case.relative_v, v_ref))
             opti.set_initial(case.Z, Yf / case.scale[case.free, None])

@@ -123,7 +123,11 @@ def ipopt_options(linear_solver: str = "mumps", quiet: bool = True, max_iter: in
     if linear_solver == "mumps":
         opts.update(mumps_permuting_scaling=0, mumps_scaling=0)
     if objective_scale != 1.0:
-        opts["obj_scaling_factor"] = float(objective_scale)
+        # the stopping test is on the scaled NLP: scaled alike, it asks of the problem
+        # what it asked unscaled (constraint violation keeps its own absolute test)
+        opts.update(obj_scaling_factor=float(objective_scale),
+                    tol=opts["tol"] * objective_scale,
+                    acceptable_tol=opts["acceptable_tol"] * objective_scale)
     if warm:
         # near the optimum already: a smaller barrier and a gentler push off the bounds
         opts.update(mu_init=1e-3, bound_push=1e-4, bound_frac=1e-4)

@@ -1,0 +1,82 @@
+"""How the NLP is posed: the relative and the absolute formulation are the same problem,
+a stage that does not converge in one is retried in the next, and a solve repeats
+exactly."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import seqopt.optimise.solve as solve
+from seqopt.errors import ComputationError
+from seqopt.optimise.collocation import StartNLP
+from seqopt.optimise.solve import ipopt_options, optimise
+from seqopt.schema.problem import load_problem
+from seqopt.simulate import compile_model, simulate
+
+SMOKE = Path(__file__).parent / "data" / "smoke_problem.toml"
+
+
+def _collocated_tensions(lp, compiled, sched, runs, relative: bool) -> np.ndarray:
+    nlp = StartNLP(lp, [compiled], interval_s=0.5, settle_s=lp.problem.decision.settle_s,
+                   fixed_schedule=sched, relative_states=relative)
+    nlp.warm_start(sched, runs)
+    nlp.opti.solver("ipopt", {"expand": True, "print_time": False},
+                    ipopt_options(quiet=True, max_iter=50))
+    sol = nlp.opti.solve()
+    return np.asarray(sol.value(nlp.cases[0].outputs["tension"]))
+
+
+def test_relative_and_absolute_states_collocate_the_same_trajectory():
+    """The relative states are a change of variables, not of the discretisation's
+    physics: the collocated tensions of a fixed schedule agree."""
+    lp = load_problem(SMOKE)
+    c = compile_model(lp.model, "full", 16)
+    sched = lp.reference_schedule()
+    runs = [simulate(lp.model, sched, "full", compiled=c, settle_s=lp.problem.decision.settle_s)]
+    rel = _collocated_tensions(lp, c, sched, runs, True)
+    ab = _collocated_tensions(lp, c, sched, runs, False)
+    assert np.max(np.abs(rel - ab)) < 1e-4 * np.max(np.abs(ab))
+    # and the moving frame is not trivial: the belt travels metres in the start
+    assert runs[0].states[0].max() > 5.0
+
+
+def test_stage_that_fails_is_retried_in_the_next_formulation(monkeypatch):
+    lp = load_problem(SMOKE)
+    real = solve._solve_formulation
+    tried = []
+
+    def first_fails(*args):
+        form = args[17]
+        tried.append(form.name)
+        if form is solve.FORMULATIONS[0]:
+            raise ComputationError("IPOPT did not converge (forced by the test)")
+        return real(*args)
+
+    monkeypatch.setattr(solve, "_solve_formulation", first_fails)
+    res = optimise(lp, refine=False)
+    st = res.stages[0]
+    assert tried == [f.name for f in solve.FORMULATIONS]
+    assert st.formulation == solve.FORMULATIONS[1].name
+    assert [a["formulation"] for a in st.failed_attempts] == [solve.FORMULATIONS[0].name]
+    assert res.verification["passed"]
+
+
+def test_every_formulation_failing_is_an_error(monkeypatch):
+    lp = load_problem(SMOKE)
+
+    def never(*args):
+        raise ComputationError("IPOPT did not converge (forced by the test)")
+
+    monkeypatch.setattr(solve, "_solve_formulation", never)
+    with pytest.raises(ComputationError, match="forced"):
+        optimise(lp, refine=False)
+
+
+def test_a_solve_repeats_exactly():
+    """One BLAS thread (seqopt/__init__.py): the same problem gives the same iterates."""
+    lp = load_problem(SMOKE)
+    a = optimise(lp, refine=False)
+    b = optimise(lp, refine=False)
+    assert a.stages[0].iterations == b.stages[0].iterations
+    assert a.objective_value == b.objective_value
