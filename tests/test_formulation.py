@@ -80,3 +80,26 @@ def test_a_solve_repeats_exactly():
     b = optimise(lp, refine=False)
     assert a.stages[0].iterations == b.stages[0].iterations
     assert a.objective_value == b.objective_value
+
+
+def test_fine_optimum_failing_forward_leaves_the_coarse_one_if_it_passes(monkeypatch):
+    lp = load_problem(SMOKE)
+    real = solve.verify
+    calls = []
+
+    def first_fails(lp_, sched, *args, **kw):
+        ver, res = real(lp_, sched, *args, **kw)
+        calls.append(sched.strategy)
+        if len(calls) == 1:  # the fine optimum: pretend a limit broke between points
+            ver = dict(ver, passed=False, mismatches=[{"limit": "traction_reversal",
+                                                       "where": "D2"}])
+        return ver, res
+
+    monkeypatch.setattr(solve, "verify", first_fails)
+    res = optimise(lp, 24, coarse_elements=16)
+    assert [s.stage for s in res.stages] == ["coarse", "fine"]
+    assert calls == ["optimised", "optimised (coarse mesh)"]
+    assert res.verification["passed"]
+    assert res.schedule.strategy == "optimised (coarse mesh)"
+    assert res.objective_value == res.stages[0].objective
+    assert any("coarse optimum passes" in n for n in res.notes)

@@ -45,6 +45,7 @@ DISPLACEMENT_TOLERANCE = 1e-3
 FINE_MAX_ITER = 200          # a refinement that needs more leaves the coarse optimum standing
 # limits the back-off rounds tighten where the forward run breaks them between points
 BACKED_OFF = ("traction", "slip_fraction", "traction_reversal")
+FINE_FORMULATION = None      # name of the fine stage's formulation; None: the coarse one's
 BACKOFF_MU_INIT = 1e-2       # initial barrier of a back-off re-solve (measured, see there)
 
 IPOPT_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -439,10 +440,13 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *, coarse_elements:
         stages.append(st)
         # a refinement is posed as its coarse stage was, and not retried otherwise: if it
         # fails, the coarse optimum stands
-        coarse_form = tuple(f for f in FORMULATIONS if f.name == st.formulation)
+        coarse_form = tuple(f for f in FORMULATIONS
+                            if f.name == (FINE_FORMULATION or st.formulation))
         log(f"  coarse: {st.status} in {st.iterations} iterations ({st.backoff_rounds} "
             f"back-off rounds), {st.wall_time_s:.1f} s")
+        coarse_optimum = None
         if refine and coarse_c is not fine_c:
+            coarse_optimum = (sched, st, peak)
             runs = [simulate(lp.model, sched, case, compiled=c, settle_s=nlp_settle)
                     for case, c in fine_c.items()]
             t0 = time.perf_counter()
@@ -463,15 +467,30 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *, coarse_elements:
                 notes.append(f"fine stage did not converge ({exc}); the coarse optimum is "
                              f"verified on the fine mesh instead")
                 log(f"  fine: did not converge; keeping the coarse optimum ({exc})")
+                coarse_optimum = None
         stages_all += stages
         if best is None or st.objective < best[1].objective:
-            best = (sched, st, peak, name, fine_c)
-    sched, st, peak, warm_name, fine_c = best
+            best = (sched, st, peak, name, fine_c, coarse_optimum)
+    sched, st, peak, warm_name, fine_c, coarse_optimum = best
     if notes:
         sched = sched.model_copy(update={"strategy": "optimised (coarse mesh)"})
     sched = sched.model_copy(update={"objective_value": st.objective})
 
     verification, results = verify(lp, sched, peak, fine_c, verify_elements)
+    if not verification["passed"] and coarse_optimum is not None:
+        # the fine optimum breaks a limit forward (back-off ran out): the coarse one,
+        # checked on the same fine mesh, stands if it passes
+        c_sched, c_st, c_peak = coarse_optimum
+        c_sched = c_sched.model_copy(update={"strategy": "optimised (coarse mesh)",
+                                             "objective_value": c_st.objective})
+        c_ver, c_res = verify(lp, c_sched, c_peak, fine_c, verify_elements)
+        broke = "; ".join(f"{m['limit']} at {m['where']}" for m in verification["mismatches"])
+        log(f"  the fine optimum fails its forward check ({broke}); the coarse optimum "
+            f"{'passes' if c_ver['passed'] else 'fails too'} on the fine mesh")
+        if c_ver["passed"]:
+            notes.append(f"the fine optimum failed its forward check ({broke}); the coarse "
+                         f"optimum passes on the fine mesh and stands")
+            sched, st, peak, verification, results = c_sched, c_st, c_peak, c_ver, c_res
     return OptimisationResult(schedule=sched, objective_value=st.objective, stages=stages_all,
                               verification=verification, results=results,
                               collocation_peak_N=peak,
