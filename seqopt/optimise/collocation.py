@@ -222,7 +222,7 @@ class StartNLP:
             # Belt nodes and pouch masses move with the drives; what sets the forces is
             # how far they are from them (the pouch shear: 1.25e7 N/m, 5 kN in 0.4 mm).
             # Collocated as absolute positions scaled by the start distance, those mm were
-            # the 5th digit of a variable and IPOPT wandered for 100+ iterations.
+            # the 5th digit of a variable, and the worst rows were these masses' speeds.
             for key in ("x", "xs"):
                 rel_x[sl[key]] = 1.0
                 scale[sl[key]] = RELATIVE_POSITION_SCALE_M

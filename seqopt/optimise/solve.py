@@ -80,9 +80,9 @@ class Formulation:
 
 
 # Tried in order; the next only when one does not converge. On the 1 km problem at 40
-# elements the first took 176 iterations without a back-off round (the second: 684, three
+# elements the first took 164 iterations with one back-off round (the second: 684, three
 # rounds); on the two-drive smoke problem with a reversal limit the first did not
-# converge in 500 iterations and the second did in 49. Both are measured in the README.
+# converge in 500 iterations and the second did in 49 (one run each, one BLAS thread).
 FORMULATIONS = (Formulation("relative, scaled objective", True, True),
                 Formulation("absolute", False, False))
 
