@@ -438,10 +438,10 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *, coarse_elements:
                                        False, duration_free, mode, max_iter,
                                        backoff_rounds=backoff_rounds, log=log)
         stages.append(st)
-        # a refinement is posed as its coarse stage was, and not retried otherwise: if it
-        # fails, the coarse optimum stands
-        coarse_form = tuple(f for f in FORMULATIONS
-                            if f.name == (FINE_FORMULATION or st.formulation))
+        # a refinement is posed as its coarse stage was (or as FINE_FORMULATION says), and
+        # not retried otherwise: if it fails, the coarse optimum stands
+        fine_forms = tuple(f for f in FORMULATIONS
+                           if f.name == (FINE_FORMULATION or st.formulation))
         log(f"  coarse: {st.status} in {st.iterations} iterations ({st.backoff_rounds} "
             f"back-off rounds), {st.wall_time_s:.1f} s")
         coarse_optimum = None
@@ -457,7 +457,7 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *, coarse_elements:
                                                True, duration_free, mode,
                                                min(max_iter, FINE_MAX_ITER), True,
                                                backoff_rounds=backoff_rounds, log=log,
-                                               formulations=coarse_form)
+                                               formulations=fine_forms)
                 stages.append(st)
                 log(f"  fine: {st.status} in {st.iterations} iterations, {st.wall_time_s:.1f} s")
             except ComputationError as exc:
