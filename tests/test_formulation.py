@@ -103,3 +103,57 @@ def test_fine_optimum_failing_forward_leaves_the_coarse_one_if_it_passes(monkeyp
     assert res.schedule.strategy == "optimised (coarse mesh)"
     assert res.objective_value == res.stages[0].objective
     assert any("coarse optimum passes" in n for n in res.notes)
+
+
+def test_a_back_off_round_starts_feasible_and_prices_what_it_gives_up():
+    """The back-off is elastic (StartNLP._elastic_backoff): the round starts at the last
+    optimum with all that was added given up, so no row is violated; the re-solve keeps
+    what it gives up within the back-off, and the reported objective leaves its price
+    out."""
+    import dataclasses
+
+    from seqopt.optimise.collocation import BACKOFF_PENALTY
+
+    lp = load_problem(SMOKE)
+    lp.problem = lp.problem.model_copy(update={"limits": lp.problem.limits.model_copy(
+        update={"min_traction_fraction": -0.05})})
+    settle = lp.problem.decision.settle_s
+    c = compile_model(lp.model, "full", 16)
+    sched = lp.reference_schedule()
+    runs = [simulate(lp.model, sched, "full", compiled=c, settle_s=settle)]
+    nlp = StartNLP(lp, [c], interval_s=0.5, settle_s=settle)
+    nlp.warm_start(sched, runs)
+    opts = ipopt_options(quiet=True, max_iter=300)
+    nlp.opti.solver("ipopt", {"expand": True, "print_time": False}, opts)
+    sol = nlp.opti.solve()
+    assert max(nlp.given_up_N(sol).values()) < 1e-6  # N: nothing to give up yet
+    # a forward run that dips 300 N below the collocated traction of D1 in 2-3 s
+    found = solve.schedule_from_solution(nlp, [sol.value(T) for T in nlp.T])
+    run = simulate(lp.model, found, "full", compiled=c, settle_s=settle)
+    q = run.drive_traction_N.copy()
+    window = (run.t_s >= 2.0) & (run.t_s <= 3.0)
+    floor = -0.05 * abs(q[run.t_s >= run.t_s[-1] - 1.0, 0].mean())
+    q[window, 0] = floor - 300.0
+    dipped = dataclasses.replace(run, drive_traction_N=q)
+
+    nlp.opti.set_initial(sol.value_variables())
+    added = nlp.back_off(sol, [dipped])
+    assert added["reversal"] >= 300.0
+    g0 = nlp.opti.value(nlp.opti.g, nlp.opti.initial())
+    viol = nlp.violations(g0, nlp.opti.value(nlp.opti.lbg), nlp.opti.value(nlp.opti.ubg))
+    before = nlp.violations(sol.value(nlp.opti.g), sol.value(nlp.opti.lbg),
+                            sol.value(nlp.opti.ubg))
+    assert viol["traction reversal"] <= before["traction reversal"] + 1e-9
+    assert viol["back-off (given up)"] <= 1e-9
+
+    nlp.opti.solver("ipopt", {"expand": True, "print_time": False},
+                    ipopt_options(quiet=True, max_iter=300, warm=True))
+    sol2 = nlp.opti.solve()
+    s = np.asarray(sol2.value(nlp.cases[0].reversal_given_up[0])).ravel()
+    b = np.asarray(nlp.opti.value(nlp.cases[0].reversal_backoff[0])).ravel()
+    assert b.max() * nlp.t_ref >= 300.0
+    assert np.all(s >= -1e-8) and np.all(s <= b + 1e-8)
+    price = BACKOFF_PENALTY * sum(np.sum(np.asarray(sol2.value(v)))
+                                  for v in nlp.cases[0].reversal_given_up
+                                  + nlp.cases[0].traction_given_up)
+    assert nlp.objective_value(sol2) == pytest.approx(float(sol2.value(nlp.opti.f)) - price)

@@ -35,6 +35,9 @@ from seqopt.simulate import CompiledModel
 # scales of the states collocated relative to the drives' mean profile (breakpoint mode)
 RELATIVE_POSITION_SCALE_M = 1.0    # about the take-up's travel and the belt's stretch
 RELATIVE_SPEED_SCALE_M_S = 1.0     # about the creep speed and the waves' speed swings
+# objective per unit of back-off given up (traction / reference tension, per collocation
+# point): a traction margin of 1 N at one point is worth about 10 N of peak tension
+BACKOFF_PENALTY = 10.0
 
 
 @dataclass
@@ -57,9 +60,12 @@ class CaseGrid:
     A: object = None            # MX, drive accelerations per interval (free-form mode)
     outputs: dict = field(default_factory=dict)
     # per drive: parameters (1 x N d), scaled: the reversal floor raised and the traction
-    # limit lowered at each collocation point by the back-off rounds
+    # limit lowered at each collocation point by the back-off rounds; and variables, how
+    # much of each back-off the optimum gives up (0 to all of it, at a price)
     reversal_backoff: list = field(default_factory=list)
     traction_backoff: list = field(default_factory=list)
+    reversal_given_up: list = field(default_factory=list)
+    traction_given_up: list = field(default_factory=list)
     traction_cap_N: list = field(default_factory=list)  # per drive; None: the forward run's
 
 
@@ -162,6 +168,7 @@ class StartNLP:
         self.K = len(self.drive_names)
         self.opti = ca.Opti()
         self.groups: dict[str, list[tuple[int, int]]] = {}
+        self.given_up_cost = 0  # see _elastic_backoff
         self.cases = [self._case(c) for c in cases]
         self.fixed = fixed_schedule is not None
         if self.fixed:
@@ -415,9 +422,8 @@ class StartNLP:
             for k, (node, (kind, cap, ratio)) in enumerate(zip(mesh.drive_nodes,
                                                                 traction_bounds(lp, mesh))):
                 q = Q[k, :]
-                lowered = opti.parameter(1, q.shape[1])
-                opti.set_value(lowered, 0.0)
-                case.traction_backoff.append(lowered)
+                lowered = self._elastic_backoff(case.traction_backoff,
+                                                case.traction_given_up, q.shape[1])
                 q_up = q + lowered  # the driving limit, less its back-off
                 case.traction_cap_N.append(cap)  # None: Euler-Eytelwein alone, as run
                 if cap is not None:
@@ -432,12 +438,33 @@ class StartNLP:
                     # half the allowed reversal: the margin covers the forward run's own
                     # running traction; the back-off covers waves between the points
                     floor = 0.5 * lim.min_traction_fraction * abs(case.running_traction_N[k])
-                    backoff = opti.parameter(1, q.shape[1])
-                    opti.set_value(backoff, 0.0)
-                    case.reversal_backoff.append(backoff)
+                    backoff = self._elastic_backoff(case.reversal_backoff,
+                                                    case.reversal_given_up, q.shape[1])
                     self._constrain("traction reversal", ca.vec(q - backoff) >= floor / Tr)
         if self.mode == "free":
             self._free_form_bounds()
+
+    def _elastic_backoff(self, params: list, given_up: list, n: int):
+        """The back-off of one drive's traction row (scaled, 1 x ``n``): a parameter ``b``,
+        set by :meth:`back_off`, less a variable ``s`` in [0, b] that the objective prices
+        at :data:`BACKOFF_PENALTY` per unit.
+
+        The limit itself stays a hard row; only the margin for what the grid misses is
+        elastic. So a back-off round starts feasible (``s`` = what was added) instead of
+        violated, and a margin the optimum cannot afford is given up rather than making
+        the re-solve fail (measured at 200 elements: hard margins left IPOPT creeping for
+        100+ iterations per round, and one round did not converge)."""
+        opti = self.opti
+        b = opti.parameter(1, n)
+        opti.set_value(b, 0.0)
+        s = opti.variable(1, n)
+        # one two-sided row, so that while b = 0 IPOPT sees an equality (s fixed) rather
+        # than two inequalities with no room between them (measured: 370 iterations to a
+        # point whose peak was 31 % off)
+        self._constrain("back-off (given up)", opti.bounded(0, self.ca.vec(s), self.ca.vec(b)))
+        params.append(b)
+        given_up.append(s)
+        return b - s
 
     def _free_form_bounds(self):
         """Acceleration in the free-form mode: the drives start from rest, reach running
@@ -500,6 +527,13 @@ class StartNLP:
             for case in self.cases:
                 q = case.outputs["traction"] / Tr
                 terms = terms + w.reversal * ca.sumsqr(ca.fmin(q, 0)) / q.numel()
+        given_up = [s for case in self.cases
+                    for s in case.reversal_given_up + case.traction_given_up]
+        self.given_up_cost = 0
+        if given_up:
+            # priced, not part of what is optimised: objective_value() leaves it out
+            self.given_up_cost = BACKOFF_PENALTY * sum(self.ca.sum2(s) for s in given_up)
+            terms = terms + self.given_up_cost
         if w.start_time > 0 and self.mode == "breakpoints":
             if self.duration_free:
                 last = opti.variable()
@@ -518,7 +552,8 @@ class StartNLP:
         between collocation points, interval by interval: raise the reversal floor by
         ``gain`` times what the forward run dips below the collocation points, and lower
         the driving limit by what it overshoots them. Returns the largest change of each,
-        N.
+        N. Call it after setting the NLP's initial point to ``sol``: it moves the
+        given-up variables (see :meth:`_elastic_backoff`) so the re-solve starts feasible.
 
         The polynomials cannot see a wave front that passes between two points; the
         forward run can. Backing a path constraint off by what the grid missed is the
@@ -548,14 +583,47 @@ class StartNLP:
                     if over.max() > 0:
                         miss = float(q[sel].max() - q_col[k, pts].max())
                         down[pts] = gain * max(miss, float(over.max()))
-                for params, change, key in ((case.reversal_backoff, up, "reversal"),
-                                            (case.traction_backoff, down, "traction")):
+                for params, given_up, change, key in (
+                        (case.reversal_backoff, case.reversal_given_up, up, "reversal"),
+                        (case.traction_backoff, case.traction_given_up, down, "traction")):
                     if not params or not change.any():
                         continue
                     current = np.asarray(self.opti.value(params[k]), float).ravel()
                     self.opti.set_value(params[k], (current + change / Tr)[None, :])
+                    # the re-solve starts where the last optimum was, feasible: it has
+                    # given up all that was just added
+                    held = np.asarray(sol.value(given_up[k]), float).ravel()
+                    self.opti.set_initial(given_up[k], (held + change / Tr)[None, :])
                     worst[key] = max(worst[key], float(change.max()))
         return worst
+
+    def initial_point(self):
+        """The NLP's current initial point, read as a solution is (``.value(expr)``), for
+        :meth:`back_off` before a first solve."""
+        opti = self.opti
+
+        class _InitialPoint:
+            @staticmethod
+            def value(expr):
+                return opti.value(expr, opti.initial())
+
+        return _InitialPoint()
+
+    def objective_value(self, sol) -> float:
+        """The objective at ``sol``, without the price of back-offs given up."""
+        cost = self.given_up_cost
+        priced = 0.0 if isinstance(cost, (int, float)) else float(sol.value(cost))
+        return float(sol.value(self.opti.f)) - priced
+
+    def given_up_N(self, sol) -> dict[str, float]:
+        """The largest back-off an optimum gave up, of the reversal floors' and of the
+        driving limits', N."""
+        out = {}
+        for key in ("reversal", "traction"):
+            vals = [np.max(np.asarray(sol.value(s), float)) for case in self.cases
+                    for s in getattr(case, f"{key}_given_up")]
+            out[key] = max(vals, default=0.0) * self.t_ref
+        return out
 
     # ------------------------------------------------------------------ warm start
     def objective_scale(self) -> float:

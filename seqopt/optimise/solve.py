@@ -193,10 +193,17 @@ def _iteration_callback_class():
         def __init__(self, nlp, stage, report, state):
             ca.Callback.__init__(self)
             self.nx, self.ng = nlp.opti.nx, nlp.opti.ng
-            self.lbg = np.array(ca.evalf(nlp.opti.lbg)).ravel()
-            self.ubg = np.array(ca.evalf(nlp.opti.ubg)).ravel()
+            self.nlp = nlp
+            self.refresh()
             self.stage, self.report, self.state = stage, report, state
             self.construct("iteration_callback", {})
+
+        def refresh(self):
+            """Take the bounds of g at the parameters' current values (the back-off
+            rounds move some)."""
+            opti = self.nlp.opti
+            self.lbg = np.array(opti.value(opti.lbg)).ravel()
+            self.ubg = np.array(opti.value(opti.ubg)).ravel()
 
         def get_n_in(self):
             return ca.nlpsol_n_out()
@@ -301,6 +308,15 @@ def _solve_formulation(lp, compiled, shape, settle_s, interval_s, degree, warm_s
     if projected is not None:
         for case, Z in zip(nlp.cases, projected):
             nlp.opti.set_initial(case.Z, Z)
+    if projected is not None and backoff_rounds and not nlp.fixed:
+        # a refinement starts near its optimum: what this grid misses of the warm start's
+        # forward run, it is likely to miss of the optimum's, so back off before the first
+        # solve rather than after (a back-off re-solve at 200 elements costs 100-200
+        # iterations, the first solve about 80)
+        added = nlp.back_off(nlp.initial_point(), warm_runs)
+        log(f"  {stage}: backed off before solving, by up to {added['reversal']:.0f} N "
+            f"(reversal), {added['traction']:.0f} N (driving), from the warm start's "
+            f"forward run")
     scale = nlp.objective_scale() if form.objective_scaled else 1.0
     opts = ipopt_options(linear_solver, quiet=True, warm=warm, max_iter=max_iter,
                          objective_scale=scale)
@@ -331,11 +347,11 @@ def _solve_formulation(lp, compiled, shape, settle_s, interval_s, degree, warm_s
                        for v in check_limits(lp, r, tolerance=LIMIT_TOLERANCE)):
                 rounds -= 1
                 break
-            nlp.back_off(sol, runs)
             nlp.opti.set_initial(sol.value_variables())
             nlp.opti.set_initial(nlp.opti.lam_g, sol.value(nlp.opti.lam_g))
-            # the tightened rows start violated: with the barrier of a warm start (1e-3)
-            # IPOPT crept for 100+ iterations at 200 elements; 1e-2 leaves it room
+            added = nlp.back_off(sol, runs)
+            if "iteration_callback" in plugin:
+                plugin["iteration_callback"].refresh()
             nlp.opti.solver("ipopt", plugin,
                             ipopt_options(linear_solver, quiet=True, warm=True,
                                           max_iter=max_iter, objective_scale=scale,
@@ -348,7 +364,14 @@ def _solve_formulation(lp, compiled, shape, settle_s, interval_s, degree, warm_s
             stats = nlp.opti.stats()
             status = stats.get("return_status", "unknown")
             iters += int(stats.get("iter_count", 0))
-            if not ok or status not in IPOPT_SUCCESS:
+            solved = ok and status in IPOPT_SUCCESS
+            log(f"  {stage} back-off round {rounds}: added up to {added['reversal']:.0f} N "
+                f"(reversal), {added['traction']:.0f} N (driving); {status} in "
+                f"{int(stats.get('iter_count', 0))} iterations"
+                + ("; gave up " + ", ".join(f"{v:.0f} N ({k})"
+                                            for k, v in nlp.given_up_N(sol).items())
+                   if solved else ""))
+            if not solved:
                 # the tightened NLP did not solve: the last converged optimum stands, and
                 # the forward check reports what it breaks
                 (sol, status), ok = good, True
@@ -368,7 +391,7 @@ def _solve_formulation(lp, compiled, shape, settle_s, interval_s, degree, warm_s
         max(np.max(sol.value(c.outputs["tension"])) for c in nlp.cases))
     st = StageStats(stage=stage, elements=next(iter(compiled.values())).mesh.n_elements,
                     status=status, iterations=iters, wall_time_s=wall,
-                    objective=float(sol.value(nlp.opti.f)), size=nlp.size(),
+                    objective=nlp.objective_value(sol), size=nlp.size(),
                     backoff_rounds=rounds, formulation=form.name)
     return sched, st, peak
 
@@ -603,7 +626,7 @@ def free_form_gap(lp: LoadedProblem, elements: int | None = None, interval_s: fl
             found = sched.model_copy(update={"strategy": "free-form"})
             acc = np.asarray(sol.value(nlp.A), float).reshape(nlp.K, nlp.N)
         ver, results = verify(lp, found, peak, compiled, acceleration_table_m_s2=acc)
-        out[mode] = {"objective": float(sol.value(nlp.opti.f)),
+        out[mode] = {"objective": nlp.objective_value(sol),
                      "peak_tension_N": peak,
                      "forward_peak_tension_N": ver["forward_peak_tension_N"],
                      "verified": ver["passed"], "mismatches": ver["mismatches"],
