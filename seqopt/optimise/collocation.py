@@ -597,18 +597,6 @@ class StartNLP:
                     worst[key] = max(worst[key], float(change.max()))
         return worst
 
-    def initial_point(self):
-        """The NLP's current initial point, read as a solution is (``.value(expr)``), for
-        :meth:`back_off` before a first solve."""
-        opti = self.opti
-
-        class _InitialPoint:
-            @staticmethod
-            def value(expr):
-                return opti.value(expr, opti.initial())
-
-        return _InitialPoint()
-
     def objective_value(self, sol) -> float:
         """The objective at ``sol``, without the price of back-offs given up."""
         cost = self.given_up_cost

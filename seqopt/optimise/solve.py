@@ -267,9 +267,14 @@ def project(lp, compiled: dict, shape, settle_s, interval_s, degree, sched, runs
 def _solve_stage(lp, compiled: dict, shape, settle_s, interval_s, degree, warm_sched, warm_runs,
                  linear_solver, progress, stage, warm, duration_free, mode, max_iter=500,
                  project_first=False, backoff_rounds=0, log=None,
-                 formulations=FORMULATIONS):
+                 formulations=FORMULATIONS, checked_on: dict | None = None):
     """One stage, in the first of ``formulations`` that converges; raises the last one's
-    :class:`ComputationError` when none does."""
+    :class:`ComputationError` when none does.
+
+    ``checked_on``: the compiled models (per loading case) whose forward runs the back-off
+    rounds check the optimum against; default ``compiled``. A coarse stage checked on the
+    fine mesh backs off for the waves the fine model has and the coarse one lacks, at the
+    coarse stage's price per iteration."""
     log = log or (lambda msg: None)
     failed = []
     for form in formulations:
@@ -278,7 +283,7 @@ def _solve_stage(lp, compiled: dict, shape, settle_s, interval_s, degree, warm_s
             sched, st, peak = _solve_formulation(
                 lp, compiled, shape, settle_s, interval_s, degree, warm_sched, warm_runs,
                 linear_solver, progress, stage, warm, duration_free, mode, max_iter,
-                project_first, backoff_rounds, form, log)
+                project_first, backoff_rounds, form, log, checked_on or compiled)
         except ComputationError as exc:
             failed.append({"formulation": form.name, "error": str(exc),
                            "wall_time_s": time.perf_counter() - t0})
@@ -293,7 +298,7 @@ def _solve_stage(lp, compiled: dict, shape, settle_s, interval_s, degree, warm_s
 
 def _solve_formulation(lp, compiled, shape, settle_s, interval_s, degree, warm_sched, warm_runs,
                        linear_solver, progress, stage, warm, duration_free, mode, max_iter,
-                       project_first, backoff_rounds, form: Formulation, log):
+                       project_first, backoff_rounds, form: Formulation, log, checked_on):
     projected = None
     if project_first and mode == "breakpoints":
         t0 = time.perf_counter()
@@ -308,15 +313,6 @@ def _solve_formulation(lp, compiled, shape, settle_s, interval_s, degree, warm_s
     if projected is not None:
         for case, Z in zip(nlp.cases, projected):
             nlp.opti.set_initial(case.Z, Z)
-    if projected is not None and backoff_rounds and not nlp.fixed:
-        # a refinement starts near its optimum: what this grid misses of the warm start's
-        # forward run, it is likely to miss of the optimum's, so back off before the first
-        # solve rather than after (a back-off re-solve at 200 elements costs 100-200
-        # iterations, the first solve about 80)
-        added = nlp.back_off(nlp.initial_point(), warm_runs)
-        log(f"  {stage}: backed off before solving, by up to {added['reversal']:.0f} N "
-            f"(reversal), {added['traction']:.0f} N (driving), from the warm start's "
-            f"forward run")
     scale = nlp.objective_scale() if form.objective_scaled else 1.0
     opts = ipopt_options(linear_solver, quiet=True, warm=warm, max_iter=max_iter,
                          objective_scale=scale)
@@ -342,7 +338,7 @@ def _solve_formulation(lp, compiled, shape, settle_s, interval_s, degree, warm_s
         for rounds in range(1, backoff_rounds + 1):
             found = schedule_from_solution(nlp, [sol.value(T) for T in nlp.T])
             runs = [simulate(lp.model, found, case, compiled=c, settle_s=settle_s)
-                    for case, c in compiled.items()]
+                    for case, c in checked_on.items()]
             if not any(v.limit in BACKED_OFF for r in runs
                        for v in check_limits(lp, r, tolerance=LIMIT_TOLERANCE)):
                 rounds -= 1
@@ -459,7 +455,8 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *, coarse_elements:
         sched, st, peak = _solve_stage(lp, coarse_c, shape, nlp_settle, interval_s, degree,
                                        warm, warm_runs, linear_solver, progress, "coarse",
                                        False, duration_free, mode, max_iter,
-                                       backoff_rounds=backoff_rounds, log=log)
+                                       backoff_rounds=backoff_rounds, log=log,
+                                       checked_on=fine_c if refine else coarse_c)
         stages.append(st)
         # a refinement is posed as its coarse stage was (or as FINE_FORMULATION says), and
         # not retried otherwise: if it fails, the coarse optimum stands
