@@ -157,3 +157,33 @@ def test_a_back_off_round_starts_feasible_and_prices_what_it_gives_up():
                                   for v in nlp.cases[0].reversal_given_up
                                   + nlp.cases[0].traction_given_up)
     assert nlp.objective_value(sol2) == pytest.approx(float(sol2.value(nlp.opti.f)) - price)
+
+
+def test_a_coarse_stage_backs_off_against_the_fine_meshs_forward_run(monkeypatch):
+    """``checked_on``: the coarse stage's back-off rounds simulate its optimum on the fine
+    mesh, not its own, and the optimum they leave holds the reversal limit there."""
+    from seqopt.limits import check_limits
+
+    lp = load_problem(SMOKE)
+    lp.problem = lp.problem.model_copy(update={"limits": lp.problem.limits.model_copy(
+        update={"min_traction_fraction": -0.05})})
+    settle, shape = lp.problem.decision.settle_s, lp.problem.start.shape
+    coarse = {"full": compile_model(lp.model, "full", 12)}
+    fine = {"full": compile_model(lp.model, "full", 32)}
+    real = solve.simulate
+    warm = lp.reference_schedule()
+    warm_runs = [real(lp.model, warm, "full", compiled=coarse["full"], settle_s=settle)]
+    meshes = []
+
+    def spy(model, sched, case, compiled=None, **kw):
+        meshes.append(compiled.mesh.n_elements)
+        return real(model, sched, case, compiled=compiled, **kw)
+
+    monkeypatch.setattr(solve, "simulate", spy)
+    sched, st, _peak = solve._solve_stage(
+        lp, coarse, shape, settle, 0.5, 3, warm, warm_runs, "mumps", None, "coarse", False,
+        False, "breakpoints", 500, backoff_rounds=4, checked_on=fine)
+    assert meshes and set(meshes) == {32}
+    run = real(lp.model, sched, "full", compiled=fine["full"], settle_s=settle)
+    assert not [v for v in check_limits(lp, run, tolerance=solve.LIMIT_TOLERANCE)
+                if v.limit == "traction_reversal"]
