@@ -157,3 +157,39 @@ def test_reversal_limit_holds_between_collocation_points():
                     if v.limit == "traction_reversal"]
     no_backoff = optimise(lp, backoff_rounds=0)
     assert not no_backoff.verification["passed"]
+
+
+@pytest.mark.slow
+def test_default_problem_meets_the_targets_of_its_issue():
+    """The 1 km pouch problem on 200 elements (issue 5): converged and verified, equal
+    displacement within 0.1 %, peak tension no higher than the concurrent start's, no
+    drive below -5 % of its running traction, and the take-up's travel at most half the
+    sequenced-breakaway start's; the strategies are simulated here on the same mesh."""
+    from seqopt.simulate import compile_model, simulate
+    from seqopt.strategies import make_schedule, wave_delays
+
+    lp = load_problem("robinson2016_pouch_1km")
+    res = optimise(lp)
+    assert res.verification["passed"], res.verification["mismatches"]
+    assert res.verification["elements"] == 200
+    assert res.verification["equal_displacement_spread"] <= 1e-3
+    settle = lp.problem.decision.settle_s
+    delays = [d.travel_time_s for d in wave_delays(lp.model, lp.problem.loading[0], 200)]
+    breakaway = make_schedule(lp.model, "sequenced-breakaway", delays,
+                              lp.problem.start.duration_s)
+    for r in res.results:
+        case = r.mesh.loading
+        compiled = compile_model(lp.model, case, 200)
+        concurrent = simulate(lp.model, lp.reference_schedule(), case, compiled=compiled,
+                              settle_s=settle).metrics()
+        sequenced = simulate(lp.model, breakaway, case, compiled=compiled,
+                             settle_s=settle).metrics()
+        m = r.metrics()
+        assert m["belt"]["max_tension_N"] <= concurrent["belt"]["max_tension_N"]
+        for d in m["drives"]:
+            assert d["min_traction_N"] >= -0.05 * abs(d["running_traction_N"]), d["name"]
+
+        def travel(x):
+            return max(abs(x["takeup"]["min_travel_m"]), abs(x["takeup"]["max_travel_m"]))
+
+        assert travel(m) <= 0.5 * travel(sequenced)
