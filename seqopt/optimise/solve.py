@@ -47,6 +47,10 @@ FINE_MAX_ITER = 200          # a refinement that needs more leaves the coarse op
 BACKED_OFF = ("traction", "slip_fraction", "traction_reversal")
 FINE_FORMULATION = None      # name of the fine stage's formulation; None: the coarse one's
 BACKOFF_MU_INIT = 1e-2       # initial barrier of a back-off re-solve (measured, see there)
+# a warm stage's back-off re-solves keep its IPOPT instance (and its warm options) instead
+# of building a new one: at 200 elements building costs 25-35 s, and the fine round took
+# 17 iterations on the kept instance against 41 on a new one with mu_init 1e-2 (one run)
+REUSE_WARM_SOLVER = True
 
 IPOPT_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
@@ -348,10 +352,11 @@ def _solve_formulation(lp, compiled, shape, settle_s, interval_s, degree, warm_s
             added = nlp.back_off(sol, runs)
             if "iteration_callback" in plugin:
                 plugin["iteration_callback"].refresh()
-            nlp.opti.solver("ipopt", plugin,
-                            ipopt_options(linear_solver, quiet=True, warm=True,
-                                          max_iter=max_iter, objective_scale=scale,
-                                          mu_init=BACKOFF_MU_INIT))
+            if not (warm and REUSE_WARM_SOLVER):
+                nlp.opti.solver("ipopt", plugin,
+                                ipopt_options(linear_solver, quiet=True, warm=True,
+                                              max_iter=max_iter, objective_scale=scale,
+                                              mu_init=BACKOFF_MU_INIT))
             good = (sol, status)
             try:
                 sol = nlp.opti.solve()
