@@ -451,9 +451,12 @@ class StartNLP:
 
         The limit itself stays a hard row; only the margin for what the grid misses is
         elastic. So a back-off round starts feasible (``s`` = what was added) instead of
-        violated, and a margin the optimum cannot afford is given up rather than making
-        the re-solve fail (measured at 200 elements: hard margins left IPOPT creeping for
-        100+ iterations per round, and one round did not converge)."""
+        violated, and a margin the optimum cannot afford can be given up. With hard
+        margins, rounds at 200 elements crept for 100+ iterations and one did not
+        converge (session 3). Elastic, the 1 km problem's 40-element stage gave up 3.5 kN
+        of a 5.7 kN margin and converged in 152 iterations; a 200-element round still
+        ran 200 iterations without converging once, which checking the coarse stage on
+        the fine mesh avoided (``checked_on`` in ``solve``)."""
         opti = self.opti
         b = opti.parameter(1, n)
         opti.set_value(b, 0.0)

@@ -8,14 +8,15 @@ Pipeline:
 2. coarse stage: the collocation NLP on a coarse mesh (``coarse_elements``), from the
    warm start; it finds the optimum cheaply;
    Both stages end with back-off rounds when the forward run breaks a traction limit
-   between collocation points (``backoff_rounds``; see ``StartNLP.back_off``);
+   between collocation points (``backoff_rounds``; see ``StartNLP.back_off``). The
+   coarse stage's rounds simulate on the fine mesh (``checked_on``), so the fine stage
+   starts from an optimum that already holds the limits there;
 3. fine stage (``refine=True``, the default, when the problem's mesh is finer): the NLP
    on the problem's mesh, warm-started from the coarse optimum projected onto the fine
    collocation grid, with the breakpoints kept within a trust region. On the 1 km problem
-   at 200 elements the 40-element optimum alone fails the forward check on the fine mesh
-   (peak agreement 2.6 % against 2 %); the fine stage took 230 iterations and about
-   16 min (two cores shared with another job) against 41 min for the 200-element NLP
-   from the strategies, and passed;
+   at 200 elements it took 57 iterations (one back-off round) after the 40-element
+   stage's 384, 5.5 min in all, against 41 min for the 200-element NLP from the
+   strategies (session 2);
 4. verification: the optimum is simulated by the forward simulator (its own integrator;
    a finer mesh on request) and passes only if every limit holds within ``tolerance`` and
    the peak tension agrees with the collocation solution within 2 %.
@@ -46,7 +47,9 @@ FINE_MAX_ITER = 200          # a refinement that needs more leaves the coarse op
 # limits the back-off rounds tighten where the forward run breaks them between points
 BACKED_OFF = ("traction", "slip_fraction", "traction_reversal")
 FINE_FORMULATION = None      # name of the fine stage's formulation; None: the coarse one's
-BACKOFF_MU_INIT = 1e-2       # initial barrier of a back-off re-solve (measured, see there)
+# initial barrier of a back-off re-solve on a new IPOPT instance (a cold stage's): with
+# hard margins, at 1e-3 it crept for 100+ iterations at 200 elements (session 3)
+BACKOFF_MU_INIT = 1e-2
 # a warm stage's back-off re-solves keep its IPOPT instance (and its warm options) instead
 # of building a new one: at 200 elements building costs 25-35 s, and the fine round took
 # 17 iterations on the kept instance against 41 on a new one with mu_init 1e-2 (one run)
