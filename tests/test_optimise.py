@@ -177,6 +177,11 @@ def test_default_problem_meets_the_targets_of_its_issue():
     delays = [d.travel_time_s for d in wave_delays(lp.model, lp.problem.loading[0], 200)]
     breakaway = make_schedule(lp.model, "sequenced-breakaway", delays,
                               lp.problem.start.duration_s)
+
+    def travel(metrics):
+        return max(abs(metrics["takeup"]["min_travel_m"]),
+                   abs(metrics["takeup"]["max_travel_m"]))
+
     for r in res.results:
         case = r.mesh.loading
         compiled = compile_model(lp.model, case, 200)
@@ -188,8 +193,4 @@ def test_default_problem_meets_the_targets_of_its_issue():
         assert m["belt"]["max_tension_N"] <= concurrent["belt"]["max_tension_N"]
         for d in m["drives"]:
             assert d["min_traction_N"] >= -0.05 * abs(d["running_traction_N"]), d["name"]
-
-        def travel(x):
-            return max(abs(x["takeup"]["min_travel_m"]), abs(x["takeup"]["max_travel_m"]))
-
         assert travel(m) <= 0.5 * travel(sequenced)

@@ -168,7 +168,7 @@ class StartNLP:
         self.K = len(self.drive_names)
         self.opti = ca.Opti()
         self.groups: dict[str, list[tuple[int, int]]] = {}
-        self.given_up_cost = 0  # see _elastic_backoff
+        self.given_up_cost = ca.MX(0)  # the price of back-offs given up (_elastic_backoff)
         self.cases = [self._case(c) for c in cases]
         self.fixed = fixed_schedule is not None
         if self.fixed:
@@ -532,7 +532,6 @@ class StartNLP:
                 terms = terms + w.reversal * ca.sumsqr(ca.fmin(q, 0)) / q.numel()
         given_up = [s for case in self.cases
                     for s in case.reversal_given_up + case.traction_given_up]
-        self.given_up_cost = 0
         if given_up:
             # priced, not part of what is optimised: objective_value() leaves it out
             self.given_up_cost = BACKOFF_PENALTY * sum(self.ca.sum2(s) for s in given_up)
@@ -602,19 +601,17 @@ class StartNLP:
 
     def objective_value(self, sol) -> float:
         """The objective at ``sol``, without the price of back-offs given up."""
-        cost = self.given_up_cost
-        priced = 0.0 if isinstance(cost, (int, float)) else float(sol.value(cost))
-        return float(sol.value(self.opti.f)) - priced
+        return float(sol.value(self.opti.f)) - float(sol.value(self.given_up_cost))
 
     def given_up_N(self, sol) -> dict[str, float]:
         """The largest back-off an optimum gave up, of the reversal floors' and of the
         driving limits', N."""
-        out = {}
-        for key in ("reversal", "traction"):
-            vals = [np.max(np.asarray(sol.value(s), float)) for case in self.cases
-                    for s in getattr(case, f"{key}_given_up")]
-            out[key] = max(vals, default=0.0) * self.t_ref
-        return out
+        def largest(pick):
+            return self.t_ref * max((float(np.max(sol.value(s))) for case in self.cases
+                                     for s in pick(case)), default=0.0)
+
+        return {"reversal": largest(lambda c: c.reversal_given_up),
+                "traction": largest(lambda c: c.traction_given_up)}
 
     # ------------------------------------------------------------------ warm start
     def objective_scale(self) -> float:
