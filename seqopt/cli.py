@@ -243,6 +243,37 @@ def _parse_objective(text: str | None):
     return weights
 
 
+def _parse_solver_options(items: list[str], lp):
+    """``--solver KEY=VALUE`` pairs over the problem's ``[solver]`` table, validated as the
+    file's table is."""
+    from seqopt.errors import InputError
+    from seqopt.schema.load import validate
+    from seqopt.schema.problem import SolverOptions
+
+    given = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise InputError("", "--solver", f"'{item}' is not KEY=VALUE")
+        if key not in SolverOptions.model_fields:
+            raise InputError("", "--solver", f"unknown option '{key}' (one of "
+                                             f"{', '.join(SolverOptions.model_fields)})")
+        given[key] = value.strip()
+    if not given:
+        return lp.problem.solver
+    base = lp.problem.solver.model_dump()
+    # values from the command line are text: let the schema's types read them
+    typed = {}
+    for key, value in given.items():
+        kind = type(base[key])
+        try:
+            typed[key] = kind(value) if kind in (int, float) else value
+        except ValueError:
+            raise InputError("", f"--solver {key}", f"'{value}' is not a {kind.__name__}") from None
+    return validate(SolverOptions, base | typed, "--solver")
+
+
 def _cmd_optimise(args) -> int:
     from seqopt.errors import ComputationError, InputError
     from seqopt.optimise.output import write_outputs
@@ -261,10 +292,10 @@ def _cmd_optimise(args) -> int:
         full = {k: 0.0 for k in known} | weights
         lp.problem = lp.problem.model_copy(update={"objective": validate(Objective, full,
                                                                          "--objective")})
+    options = _parse_solver_options(args.solver, lp)
     progress, stop = _ipopt_progress(args.quiet)
     try:
-        res = optimise(lp, args.elements, progress=progress,
-                       verify_elements=args.verify_elements,
+        res = optimise(lp, args.elements, options=options, progress=progress,
                        log=None if args.quiet else (lambda m: print(m, file=sys.stderr)))
     finally:
         stop()
@@ -272,9 +303,10 @@ def _cmd_optimise(args) -> int:
     v = res.verification
     if not args.quiet:
         print(f"optimised {lp.model.meta.name}: objective {res.objective_value:.5g}, "
-              f"{res.solver['iterations']} IPOPT iterations in {res.wall_time_s:.1f} s; "
-              f"forward peak tension {v['forward_peak_tension_N'] / 1e3:.1f} kN; verification "
-              + ("passed" if v["passed"] else "FAILED"))
+              f"{res.solver['iterations']} IPOPT iterations in {len(res.rounds)} round(s), "
+              f"{res.wall_time_s:.1f} s; forward peak tension "
+              f"{v['forward_peak_tension_N'] / 1e3:.1f} kN on {v['elements']} elements; "
+              "verification " + ("passed" if v["passed"] else "FAILED"))
         for d in res.schedule.drives:
             print(f"  {d.name}: T0 {d.T0_s:.3f}  T1 {d.T1_s:.3f}  T2 {d.T2_s:.3f}  "
                   f"Tf {d.Tf_s:.3f}  Ts {d.Ts_s:.3f} s")
@@ -288,7 +320,7 @@ def _cmd_optimise(args) -> int:
 
 
 def _ipopt_progress(quiet: bool):
-    """A one-line live display of IPOPT's iterations (objective, infeasibility)."""
+    """A one-line live display of IPOPT's iterations (round, objective, infeasibility)."""
     if quiet:
         return None, lambda: None
     from rich.console import Console
@@ -298,7 +330,7 @@ def _ipopt_progress(quiet: bool):
     status.start()
 
     def report(stage, it, f, inf):
-        status.update(f"IPOPT {stage} stage: iteration {it}, objective {f:.5g}, "
+        status.update(f"IPOPT {stage}: iteration {it}, objective {f:.5g}, "
                       f"infeasibility {inf:.2e}")
 
     return report, status.stop
@@ -390,8 +422,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="objective weights, e.g. peak_tension=1,reversal=10 (terms: "
                         "peak_tension, peak_traction, oscillation, reversal, start_time)")
     s.add_argument("--elements", type=int, default=None, help="override the mesh")
-    s.add_argument("--verify-elements", type=int, default=None, dest="verify_elements",
-                   help="verify on a finer mesh")
+    s.add_argument("--solver", action="append", default=[], metavar="KEY=VALUE",
+                   help="a solver option over the problem's [solver] table, e.g. "
+                        "interval_s=0.5 (repeatable; see the problem file reference)")
     s.add_argument("--out", default="out/optimise", help="output folder (default out/optimise)")
     s.add_argument("--quiet", action="store_true")
     s.set_defaults(func=_cmd_optimise)

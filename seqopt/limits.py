@@ -1,18 +1,74 @@
-"""The limits of a problem, checked on a simulated run.
+"""The limits of a problem: declared once, imposed by the optimiser, checked on a run.
 
-Used by ``seqopt compare`` (which limits each strategy breaks) and by the optimiser's
-verification (an optimum passes only if the forward simulation keeps every limit).
+Each limit is a :class:`PathLimit`: rows of ``value >= bound`` or ``value <= bound`` over
+the signals of a run (element tensions, drive tractions, take-up travel), written with
+arithmetic that takes numpy arrays and CasADi expressions alike. The optimiser imposes
+the rows on its collocation mesh (:mod:`seqopt.optimise.transcription`); the forward
+check (:func:`check_limits`, used by ``seqopt compare`` and by the optimiser's
+verification) evaluates the very same rows on a simulated run.
+
+Limits (problem file, ``[limits]``):
+
+* ``max_tension``: every element at most the belt's rating (or ``max_tension_N``);
+* ``min_tension``: every element at least ``min_tension_N`` (default: the sag limit,
+  section 2.7);
+* ``takeup_travel``: the take-up inside its stops less ``takeup_margin_m``;
+* ``traction``: each drive within its contact's limit times ``traction_utilisation``: a
+  point contact's mu_eff F of all its wheels (eq 3.22) and its rating; a pulley's
+  Euler-Eytelwein limit on the slack-side tension (eq 3.1: the outgoing span when it
+  drives, the incoming one when it brakes) and its rating;
+* ``slip_fraction``: a point contact's traction at most the traction of the slip
+  fraction ``max_slip_fraction`` (eq 3.24), which is the slip fraction bound itself (of a
+  point contact's constant caps, the least is imposed and reported under its name);
+* ``traction_reversal``: no drive's traction below ``min_traction_fraction`` of its
+  running traction (the statics' steady traction, :func:`running_traction_N`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
+from typing import Callable
 
 import numpy as np
 
+from seqopt.physics import traction as tr
 from seqopt.physics.belt import sag_limited_tension_N
 from seqopt.schema.problem import LoadedProblem
-from seqopt.simulate import SimulationResult
+
+
+@dataclass(frozen=True)
+class Signals:
+    """What the limits and the objective are written on, over a set of instants (columns):
+    ``tension_N`` (elements x instants), ``traction_N`` (drives x instants),
+    ``takeup_travel_m`` (1 x instants). numpy arrays or CasADi expressions."""
+
+    tension_N: object
+    traction_N: object
+    takeup_travel_m: object
+
+
+@dataclass(frozen=True)
+class PathLimit:
+    """One limit as rows ``value (sense) bound`` at every instant.
+
+    ``value`` and ``bound`` map :class:`Signals` to rows x instants (a bound may be a
+    constant column, broadcast over the instants); ``sense`` is ``"upper"`` (value <=
+    bound) or ``"lower"`` (value >= bound). ``size`` is each row's natural size (N or m):
+    the forward check forgives a fraction of it, and the NLP scales the row by it."""
+
+    name: str
+    unit: str
+    sense: str
+    where: tuple[str, ...]
+    size: np.ndarray
+    value: Callable
+    bound: Callable
+
+    def margin(self, sig: Signals):
+        """Rows x instants, >= 0 where the limit holds (in the limit's unit)."""
+        v, b = self.value(sig), self.bound(sig)
+        return b - v if self.sense == "upper" else v - b
 
 
 @dataclass(frozen=True)
@@ -34,11 +90,6 @@ class Violation:
                 f"{self.bound:.4g} {self.unit} (t = {self.time_s:.2f} s)")
 
 
-def min_tension_limit_N(problem: LoadedProblem, result: SimulationResult) -> np.ndarray:
-    """Least allowed tension per element of a run's mesh, N."""
-    return min_tension_on_mesh_N(problem, result.mesh)
-
-
 def min_tension_on_mesh_N(problem: LoadedProblem, mesh) -> np.ndarray:
     """Least allowed tension per element: the problem's, or the model's sag limit (the
     tension that keeps the sag between idlers within its fraction, section 2.7), N."""
@@ -48,67 +99,128 @@ def min_tension_on_mesh_N(problem: LoadedProblem, mesh) -> np.ndarray:
                                  mesh.model.sag_limit_fraction)
 
 
-def check_limits(problem: LoadedProblem, result: SimulationResult,
-                 tolerance: float = 0.0) -> list[Violation]:
-    """Every limit of ``problem`` that ``result`` breaks by more than ``tolerance`` (a
-    fraction of the limit; 0.01 forgives 1 %)."""
+def running_traction_N(mesh) -> np.ndarray:
+    """Each drive's traction in steady running at full speed (the statics), N, running
+    order: what the reversal limit is a fraction of."""
+    from seqopt.statics import steady_tensions
+
+    return np.array([d.traction_N for d in steady_tensions(mesh).drives])
+
+
+def _column(values) -> np.ndarray:
+    return np.asarray(values, float).reshape(-1, 1)
+
+
+def _rows(expr, index):
+    """Rows ``index`` of a numpy array or CasADi matrix."""
+    if isinstance(expr, np.ndarray):
+        return expr[list(index), :]
+    return expr[list(index), :]
+
+
+def path_limits(problem: LoadedProblem, mesh) -> list[PathLimit]:
+    """The problem's limits on one mesh (elements, drives in running order)."""
+    from seqopt.model import contact
+
     lim = problem.problem.limits
-    out: list[Violation] = []
-    t = result.t_s
-    T = result.element_tension_N
-    tol = 1.0 + tolerance
-
-    # belt tension between its minimum and its rating
-    tmax = problem.max_tension_N
-    j = np.unravel_index(np.argmax(T), T.shape)
-    if T[j] > tmax * tol:
-        out.append(Violation("max_tension", f"element {j[1]} ({result.mesh.position_m[j[1]]:.0f} m)",
-                             float(T[j]), tmax, float(t[j[0]]), "N"))
-    tmin = min_tension_limit_N(problem, result)
-    slack = T - tmin[None, :]
-    j = np.unravel_index(np.argmin(slack), T.shape)
-    if slack[j] < -abs(tmin[j[1]]) * tolerance:
-        out.append(Violation("min_tension", f"element {j[1]} ({result.mesh.position_m[j[1]]:.0f} m)",
-                             float(T[j]), float(tmin[j[1]]), float(t[j[0]]), "N"))
-
-    # take-up inside its stops less the margin
+    n = mesh.n_elements
+    labels = tuple(f"element {e} ({mesh.position_m[e]:.0f} m)" for e in range(n))
+    t_max = problem.max_tension_N
+    t_min = min_tension_on_mesh_N(problem, mesh)
+    out = [
+        PathLimit("max_tension", "N", "upper", labels, np.full(n, t_max),
+                  lambda s: s.tension_N, lambda s: _column(np.full(n, t_max))),
+        PathLimit("min_tension", "N", "lower", labels,
+                  np.maximum(np.abs(t_min), 0.01 * t_max),
+                  lambda s: s.tension_N, lambda s: _column(t_min)),
+    ]
     lo, hi = problem.travel_bounds_m
-    x = result.takeup_travel_m
     span = hi - lo
-    if x.max() > hi + span * tolerance:
-        i = int(np.argmax(x))
-        out.append(Violation("takeup_travel", "take-up (down)", float(x[i]), hi, float(t[i]), "m"))
-    if x.min() < lo - span * tolerance:
-        i = int(np.argmin(x))
-        out.append(Violation("takeup_travel", "take-up (up)", float(x[i]), lo, float(t[i]), "m"))
+    out += [PathLimit("takeup_travel", "m", "upper", ("take-up (down)",), np.array([span]),
+                      lambda s: s.takeup_travel_m, lambda s: _column([hi])),
+            PathLimit("takeup_travel", "m", "lower", ("take-up (up)",), np.array([span]),
+                      lambda s: s.takeup_travel_m, lambda s: _column([lo]))]
 
-    # traction within the contact's limit, slip fraction within its bound, no reversal
-    Q = result.drive_traction_N
-    last = t >= t[-1] - 1.0
-    for k, name in enumerate(result.drive_names):
-        cap = lim.traction_utilisation * result.drive_limit_N[:, k]
-        excess = np.abs(Q[:, k]) - cap
-        i = int(np.argmax(excess))
-        if excess[i] > abs(cap[i]) * tolerance:
-            out.append(Violation("traction", name, float(Q[i, k]), float(cap[i]), float(t[i]),
-                                 "N"))
-        slip = result.drive_slip_fraction[:, k]
-        if not np.all(np.isnan(slip)):
-            i = int(np.nanargmax(slip))
-            if slip[i] > lim.max_slip_fraction * tol:
-                out.append(Violation("slip_fraction", name, float(slip[i]), lim.max_slip_fraction,
-                                     float(t[i]), "-"))
-        if lim.min_traction_fraction is not None:
-            running = float(Q[last, k].mean())
-            floor = lim.min_traction_fraction * abs(running)
-            i = int(np.argmin(Q[:, k]))
-            if Q[i, k] < floor - abs(running) * tolerance:
-                out.append(Violation("traction_reversal", name, float(Q[i, k]), floor,
-                                     float(t[i]), "N"))
+    u = lim.traction_utilisation
+    for k, (name, node) in enumerate(zip(mesh.drive_names, mesh.drive_nodes)):
+        drv = mesh.drive(name)
+        rated = drv.rated_traction_at_belt_N
+        row = (lambda kk: (lambda s: _rows(s.traction_N, [kk])))(k)
+        neg = (lambda kk: (lambda s: -_rows(s.traction_N, [kk])))(k)
+        caps = []
+        if drv.kind == "point_contact":
+            cc = contact.wheel_contact(drv)
+            wheels = drv.point_contact.wheels
+            caps.append(("traction", u * cc.mu_eff * cc.normal_force_N * wheels))
+            caps.append(("slip_fraction", wheels * tr.traction_from_slip_fraction_N(
+                lim.max_slip_fraction, cc.normal_force_N, cc.mu_eff)))
+        else:
+            p = drv.pulley
+            ratio = u * (tr.euler_eytelwein_ratio(p.friction_coefficient,
+                                                  math.radians(p.wrap_angle_deg)) - 1.0)
+            size = ratio * problem.model.takeup.span_tension_at_rest_N
+            t_out = (lambda e: (lambda s: ratio * _rows(s.tension_N, [e])))(node)
+            t_in = (lambda e: (lambda s: ratio * _rows(s.tension_N, [e])))((node - 1) % n)
+            out += [PathLimit("traction", "N", "upper", (f"{name} (driving)",),
+                              np.array([size]), row, t_out),
+                    PathLimit("traction", "N", "upper", (f"{name} (braking)",),
+                              np.array([size]), neg, t_in)]
+        if rated is not None:
+            caps.append(("traction", u * rated))
+        if caps:
+            # the least of the constant caps is the one that binds (nearly parallel rows
+            # of the others would only make the NLP degenerate)
+            limit, cap = min(caps, key=lambda lc: lc[1])
+            bound = (lambda c: (lambda s: _column([c])))(cap)
+            out += [PathLimit(limit, "N", "upper", (f"{name} (driving)",), np.array([cap]),
+                              row, bound),
+                    PathLimit(limit, "N", "upper", (f"{name} (braking)",), np.array([cap]),
+                              neg, bound)]
+    if lim.min_traction_fraction is not None:
+        running = running_traction_N(mesh)
+        floor = lim.min_traction_fraction * np.abs(running)
+        out.append(PathLimit("traction_reversal", "N", "lower", tuple(mesh.drive_names),
+                             np.maximum(np.abs(running), 1.0),
+                             lambda s: s.traction_N, lambda s: _column(floor)))
     return out
 
 
-def drive_distance_spread(result: SimulationResult) -> float:
+def signals_of_run(result) -> Signals:
+    """The signals of a simulated run (instants as columns)."""
+    return Signals(tension_N=result.element_tension_N.T, traction_N=result.drive_traction_N.T,
+                   takeup_travel_m=result.takeup_travel_m[None, :])
+
+
+def check_limits(problem: LoadedProblem, result, tolerance: float = 0.0) -> list[Violation]:
+    """Every limit of ``problem`` that a simulated run breaks by more than ``tolerance`` (a
+    fraction of each limit's size; 0.01 forgives 1 %): the worst row and instant of each
+    limit and sense that is broken."""
+    sig = signals_of_run(result)
+    t = result.t_s
+    worst: dict[tuple[str, str], Violation] = {}
+    excess_of: dict[tuple[str, str], float] = {}
+    for pl in path_limits(problem, result.mesh):
+        margin = np.asarray(pl.margin(sig), float) / pl.size[:, None]
+        r, i = np.unravel_index(np.argmin(margin), margin.shape)
+        if margin[r, i] >= -tolerance:
+            continue
+        value = np.broadcast_to(np.asarray(pl.value(sig), float), margin.shape)[r, i]
+        bound = np.broadcast_to(np.asarray(pl.bound(sig), float), margin.shape)[r, i]
+        if pl.where[r].endswith("(braking)"):
+            value, bound = -value, -bound  # report the traction itself
+        if pl.name in ("max_tension", "min_tension"):
+            key, where = (pl.name, ""), pl.where[r]
+        else:  # per drive (driving and braking together), or per take-up direction
+            where = pl.where[r].split(" (")[0] if pl.name != "takeup_travel" else pl.where[r]
+            key = (pl.name, where)
+        if key not in excess_of or -margin[r, i] > excess_of[key]:
+            excess_of[key] = float(-margin[r, i])
+            worst[key] = Violation(pl.name, where, float(value), float(bound), float(t[i]),
+                                   pl.unit)
+    return list(worst.values())
+
+
+def drive_distance_spread(result) -> float:
     """Largest relative difference between drives' distances at the end of the start."""
     i = min(int(np.searchsorted(result.t_s, result.start_end_s - 1e-9)), len(result.t_s) - 1)
     d = result.drive_distance_m[i]

@@ -56,6 +56,8 @@ class CompiledModel:
     dyn: BeltDynamics
     ode: object
     out: object
+    ode_held: object   # the same right-hand side with the drives' references as inputs
+    out_held: object
     symbols: tuple
     build_time_s: float
     _integrators: dict = field(default_factory=dict)
@@ -86,8 +88,9 @@ def compile_model(model: ConveyorModel, loading: str = "empty", elements: int | 
     t0 = time.perf_counter()
     mesh = build_mesh(model, loading, elements)
     dyn = build_dynamics(mesh, shapes, anti_rollback=anti_rollback, table=table)
-    ode, out, symbols = dyn.functions()
-    return CompiledModel(mesh=mesh, dyn=dyn, ode=ode, out=out, symbols=symbols,
+    ode, out, ode_held, out_held, symbols = dyn.functions()
+    return CompiledModel(mesh=mesh, dyn=dyn, ode=ode, out=out, ode_held=ode_held,
+                         out_held=out_held, symbols=symbols,
                          build_time_s=time.perf_counter() - t0)
 
 

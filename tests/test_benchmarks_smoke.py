@@ -22,27 +22,58 @@ def test_simulation_benchmark_smoke():
     assert np.isfinite(out["integration_cost_exponent"])  # timing noise rules its sign here
 
 
+def _load_baseline():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("baseline", ROOT / "benchmarks" / "baseline.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _finite(row, keys):
+    for k in keys:
+        assert row[k] is not None and np.isfinite(row[k]), k
+
+
+def test_baseline_smoke():
+    from seqopt.schema.problem import load_problem
+
+    baseline = _load_baseline()
+    lp = load_problem(ROOT / "tests" / "data" / "smoke_problem.toml")
+    row = baseline.nelder_mead_baseline(lp, 16, max_runs=20)
+    assert row["elements"] == 16 and row["evaluations"] == 20
+    # the strategies (one run each, one case) and at most one run per evaluation
+    assert 20 < row["forward_runs"] <= 3 + 20
+    _finite(row, ["wall_time_s", "peak_tension_N", "worst_traction_pct_of_running",
+                  "takeup_travel_max_abs_m", "best_verified_peak_N", "time_to_best_verified_s"])
+    # the start (the best strategy) is verified, so the search can only improve on it
+    first = row["improvements"][0]
+    assert first["evaluation"] == 1
+    assert row["best_verified_peak_N"] <= first["peak_tension_N"]
+    assert 0 < row["time_to_best_verified_s"] <= row["wall_time_s"]
+    assert row["all_limits_hold"] and not row["broken_limits"]
+    for T in row["breakpoints_s"]:  # the decision bounds hold at the reported point
+        assert 0 <= T[0] and T[1] - T[0] >= 0.5 - 1e-3 and T[2] >= T[1]
+        assert T[3] - T[2] >= 2.0 - 1e-3 and T[3] <= 8.0
+
+    two = baseline.two_stage_baseline(lp, 16, 10, 10, coarse_elements=8)
+    assert [s["elements"] for s in two["stages"]] == [8, 16]
+    assert [s["evaluations"] for s in two["stages"]] == [10, 10]
+    assert two["evaluations"] == 20 and two["forward_runs"] <= 3 + 20
+    # only the target mesh's points count as verified
+    assert all(i["elements"] == 16 and i["evaluation"] > 10 for i in two["improvements"])
+
+
 def test_optimisation_benchmark_smoke():
     r = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_optimise.py"),
                         "--problem", str(ROOT / "tests" / "data" / "smoke_problem.toml"),
-                        "--elements", "16", "--json"],
+                        "--elements", "16", "--budget", "10", "--json"],
                        capture_output=True, text=True, check=True)
     out = json.loads(r.stdout)
-    (row,) = out["runs"]
-    assert row["verified"] is True
-    assert row["ratio_to_forward"] > 1.0 and row["stages"][0]["iterations"] > 0
-
-
-def test_pareto_front_smoke(tmp_path):
-    r = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "pareto_front.py"),
-                        "--problem", str(ROOT / "tests" / "data" / "smoke_problem.toml"),
-                        "--elements", "16", "--weights", "0,100", "--out", str(tmp_path)],
-                       capture_output=True, text=True, check=True)
-    points = json.loads((tmp_path / "pareto.json").read_text())
-    labels = [p["label"] for p in points]
-    assert "concurrent" in labels and sum(lab.startswith("optimised") for lab in labels) == 2
-    opt = [p for p in points if p["label"].startswith("optimised")]
-    # weighting reversal cannot make it worse
-    assert opt[1]["worst_reversal_fraction"] >= opt[0]["worst_reversal_fraction"] - 1e-6
-    assert (tmp_path / "pareto.png").stat().st_size > 10000
-    assert "peak" in r.stdout
+    seq, nm = out["runs"]
+    assert seq["method"] == "seqopt" and nm["method"] == "nelder-mead"
+    assert "error" not in seq, seq.get("error")
+    assert seq["verified"] is True and seq["all_limits_hold"]
+    assert seq["ratio_to_forward"] > 1.0 and seq["iterations"] > 0
+    assert nm["evaluations"] == 10 and nm["time_to_best_verified_over_seqopt"] > 0

@@ -1,18 +1,23 @@
 """The optimiser on a small smoke problem (a few elements, two drives): it converges, its
-optimum is verified by forward simulation, and failures are reported, not hidden."""
+optimum is verified by forward simulation, its mesh follows the breakpoints, and
+failures are reported, not hidden."""
 
 import json
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from seqopt.errors import ComputationError, InputError
-from seqopt.optimise.collocation import radau_matrices
 from seqopt.optimise.solve import optimise
+from seqopt.optimise.transcription import (PhaseMesh, StartNLP, breakpoint_rows,
+                                           radau_matrices)
 from seqopt.schema.problem import load_problem
+from seqopt.simulate import compile_model, simulate
 
 DATA = Path(__file__).parent / "data"
 SMOKE = DATA / "smoke_problem.toml"
@@ -32,14 +37,12 @@ def test_radau_derivative_matrix_is_exact_on_polynomials():
 
 def test_smoke_problem_converges_and_verifies(smoke):
     lp, res = smoke
-    assert res.stages[-1].status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    assert res.rounds[-1].status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
     v = res.verification
     assert v["passed"], v["mismatches"]
     assert v["peak_tension_mismatch"] < 0.02
     assert v["equal_displacement_spread"] < 1e-3
     # it beats the concurrent start it may have started from
-    from seqopt.simulate import simulate
-
     ref = simulate(lp.model, lp.reference_schedule(), "full", settle_s=2.0)
     assert v["forward_peak_tension_N"] < ref.element_tension_N.max()
 
@@ -51,20 +54,83 @@ def test_breakpoints_in_order_and_within_ts(smoke):
         assert d.T1_s - d.T0_s >= 0.5 - 1e-3 and d.Tf_s - d.T2_s >= 2.0 - 1e-3
 
 
+def _nlp_for(lp, schedule, elements=8):
+    compiled = [compile_model(lp.model, case, elements) for case in lp.problem.loading]
+    opt = lp.problem.solver
+    T = breakpoint_rows(schedule)
+    Ts = lp.problem.start.duration_s
+    mesh = PhaseMesh.from_breakpoints(T, Ts, Ts + lp.problem.decision.settle_s, opt.interval_s)
+    return StartNLP(lp, compiled, mesh, schedule, opt), T
+
+
+def test_no_interval_straddles_a_breakpoint():
+    """Every breakpoint of every drive is a phase boundary, at any breakpoints: the points
+    of a phase lie between its two boundaries, and each drive's profile segment there is
+    the one its breakpoints say."""
+    from seqopt.physics import profiles
+
+    lp = load_problem(SMOKE)
+    nlp, T = _nlp_for(lp, lp.reference_schedule())
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        # breakpoints in the mesh's order, anywhere
+        values = np.sort(rng.uniform(0, lp.problem.start.duration_s, len(nlp.mesh.order)))
+        Tr = np.zeros_like(T)
+        for (k, j), value in zip(nlp.mesh.order, values):
+            Tr[k, j] = value
+        B = np.array(nlp.mesh.boundaries(Tr))
+        t = nlp.point_times(Tr)
+        assert np.all(t >= B[nlp.col_phase] - 1e-12) and np.all(t <= B[nlp.col_phase + 1] + 1e-12)
+        for p, segs in enumerate(nlp.segments):
+            tp = t[nlp.col_phase == p]
+            for k, seg in enumerate(segs):
+                bounds = [0.0, *Tr[k], np.inf]
+                i = profiles.PROFILE_SEGMENTS.index(seg)
+                assert np.all(tp >= bounds[i] - 1e-9) and np.all(tp <= bounds[i + 1] + 1e-9)
+
+
+def test_limits_are_imposed_between_the_collocation_points():
+    """Each interval has ``limit_points`` extra points for the path limits, and each phase
+    its start; more extra points mean more limit rows, not more variables."""
+    lp = load_problem(SMOKE)
+    sched = lp.reference_schedule()
+    sizes = {}
+    for m in (0, 1, 3):
+        lp.problem = lp.problem.model_copy(update={"solver": lp.problem.solver.model_copy(
+            update={"limit_points": m})})
+        nlp, _ = _nlp_for(lp, sched)
+        assert nlp.n_ext == m * nlp.n_intervals + nlp.mesh.n_phases
+        sizes[m] = nlp.size()
+    assert sizes[0]["variables"] == sizes[1]["variables"] == sizes[3]["variables"]
+    assert sizes[0]["constraints"] < sizes[1]["constraints"] < sizes[3]["constraints"]
+
+
+def test_identical_input_gives_an_identical_schedule(smoke):
+    lp, res = smoke
+    again = optimise(load_problem(SMOKE))
+    assert again.schedule.model_dump() == res.schedule.model_dump()
+
+
 def test_no_convergence_is_an_error_naming_the_status():
     lp = load_problem(SMOKE)
+    opt = lp.problem.solver.model_copy(update={"max_iter": 2})
     with pytest.raises(ComputationError) as info:
-        optimise(lp, max_iter=2)
+        optimise(lp, options=opt)
     assert "Maximum_Iterations_Exceeded" in str(info.value)
     assert "most violated" in str(info.value)
 
 
-def test_infeasible_limits_are_refused_before_solving(tmp_path):
-    text = SMOKE.read_text().replace("min_tension_N = 20000.0", "min_tension_N = 150000.0")
+def _problem_with(tmp_path, old, new, name="p.toml"):
+    text = SMOKE.read_text().replace(old, new)
     text = text.replace('model = "smoke_pouch_2drive.toml"',
                         f'model = "{(DATA / "smoke_pouch_2drive.toml").as_posix()}"')
-    p = tmp_path / "bad.toml"
+    p = tmp_path / name
     p.write_text(text)
+    return p
+
+
+def test_infeasible_limits_are_refused_before_solving(tmp_path):
+    p = _problem_with(tmp_path, "min_tension_N = 20000.0", "min_tension_N = 150000.0")
     with pytest.raises(InputError) as info:
         optimise(load_problem(p))
     assert info.value.field == "limits.min_tension_N"
@@ -72,21 +138,17 @@ def test_infeasible_limits_are_refused_before_solving(tmp_path):
 
 def conflicting_problem(tmp_path):
     """The smoke problem with drives that may pull almost nothing."""
-    text = SMOKE.read_text().replace("takeup_margin_m = 0.5",
-                                     "takeup_margin_m = 0.5\ntraction_utilisation = 0.02")
-    text = text.replace('model = "smoke_pouch_2drive.toml"',
-                        f'model = "{(DATA / "smoke_pouch_2drive.toml").as_posix()}"')
-    p = tmp_path / "conflict.toml"
-    p.write_text(text)
-    return p
+    return _problem_with(tmp_path, "takeup_margin_m = 0.5",
+                         "takeup_margin_m = 0.5\ntraction_utilisation = 0.02", "conflict.toml")
 
 
 def test_conflicting_limits_make_ipopt_say_which(tmp_path):
     """Drives that may pull almost nothing cannot start a loaded belt: the solve fails and
     names the traction limit among the violated groups."""
     p = conflicting_problem(tmp_path)
+    lp = load_problem(p)
     with pytest.raises(ComputationError) as info:
-        optimise(load_problem(p), max_iter=150)
+        optimise(lp, options=lp.problem.solver.model_copy(update={"max_iter": 150}))
     assert "traction limit" in str(info.value)
 
 
@@ -99,7 +161,7 @@ def test_cli_optimise_writes_verified_outputs(tmp_path):
     assert sched["strategy"] == "optimised" and "objective_value" in sched
     met = json.loads((out / "metrics.json").read_text())
     assert met["verification"]["passed"] is True
-    assert {"status", "iterations", "wall_time_s"} <= set(met["solver"])
+    assert {"status", "iterations", "wall_time_s", "rounds"} <= set(met["solver"])
     assert {"belt", "sections", "drives", "takeup"} <= set(met)
     report = (out / "report.md").read_text()
     assert "optimised" in report and "Verification" in report
@@ -116,56 +178,53 @@ def test_cli_optimise_failure_writes_no_schedule(tmp_path):
     assert not (out / "schedule.json").exists()
 
 
-def test_unknown_objective_term_is_one_line(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "seqopt.cli", "optimise", str(SMOKE),
-                        "--objective", "peak_tensoin=1", "--out", str(tmp_path / "o")],
-                       capture_output=True, text=True)
-    assert r.returncode != 0 and "unknown term 'peak_tensoin'" in r.stderr
+@pytest.mark.parametrize("args, needle", [
+    (["--objective", "peak_tensoin=1"], "unknown term 'peak_tensoin'"),
+    (["--solver", "interval=0.5"], "unknown option 'interval'"),
+    (["--solver", "interval_s"], "is not KEY=VALUE"),
+    (["--solver", "interval_s=fast"], "interval_s"),
+    (["--solver", "interval_s=nan"], "interval_s"),
+    (["--solver", "degree=0"], "degree"),
+    (["--solver", "linear_solver=magic"], "linear_solver"),
+])
+def test_bad_optimise_flags_are_one_line(tmp_path, args, needle):
+    r = subprocess.run([sys.executable, "-m", "seqopt.cli", "optimise", str(SMOKE), *args,
+                        "--out", str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode != 0 and needle in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
 
 
-def test_free_form_measures_what_breakpoints_leave():
-    """The free-form parametrisation (acceleration per interval) has the breakpoint form
-    as a special case up to the grid, so its optimum is no worse; the gap is what the
-    breakpoint form leaves on the table."""
-    from seqopt.optimise.solve import free_form_gap
-
-    gap = free_form_gap(load_problem(SMOKE))
-    assert gap["free"]["objective"] <= gap["breakpoints"]["objective"] * 1.001
-    assert 0 <= gap["gap"] < 0.5
-    # both optima ran forward: the free-form one on its own acceleration table
-    for mode in ("breakpoints", "free"):
-        g = gap[mode]
-        assert g["forward_peak_tension_N"] == pytest.approx(g["peak_tension_N"], rel=0.02)
-    assert gap["breakpoints"]["verified"]
-    assert gap["forward_peak_gap"] == pytest.approx(gap["gap"], abs=0.02)
+def test_solver_table_in_the_problem_file_is_read(tmp_path):
+    p = _problem_with(tmp_path, "[decision]", "[solver]\ninterval_s = 0.5\nlimit_points = 2\n\n"
+                                              "[decision]")
+    lp = load_problem(p)
+    assert lp.problem.solver.interval_s == 0.5 and lp.problem.solver.limit_points == 2
+    bad = _problem_with(tmp_path, "[decision]", "[solver]\nintervals = 3\n\n[decision]", "b.toml")
+    with pytest.raises(InputError):
+        load_problem(bad)
 
 
-def test_reversal_limit_holds_between_collocation_points():
-    """With a reversal limit, the first optimum reverses a drive between collocation
-    points (forward run); the back-off rounds raise the floor there until the forward
-    run keeps every drive above -5 % of its running traction."""
-    from seqopt.limits import check_limits
-
-    lp = load_problem(SMOKE)
-    lp.problem = lp.problem.model_copy(update={"limits": lp.problem.limits.model_copy(
-        update={"min_traction_fraction": -0.05})})
-    res = optimise(lp)
-    assert res.stages[0].backoff_rounds >= 1
-    assert res.verification["passed"], res.verification["mismatches"]
-    for r in res.results:
-        assert not [v for v in check_limits(lp, r, tolerance=0.01)
-                    if v.limit == "traction_reversal"]
-    no_backoff = optimise(lp, backoff_rounds=0)
-    assert not no_backoff.verification["passed"]
+def test_interrupt_ends_optimise_with_130_and_writes_nothing(tmp_path):
+    out = tmp_path / "opt"
+    proc = subprocess.Popen([sys.executable, "-m", "seqopt.cli", "optimise", str(SMOKE),
+                             "--out", str(out), "--quiet", "--solver", "interval_s=0.1"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(6.0)
+    proc.send_signal(signal.SIGINT)
+    _out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
 
 
 @pytest.mark.slow
 def test_default_problem_meets_the_targets_of_its_issue():
-    """The 1 km pouch problem on 200 elements (issue 5): converged and verified, equal
-    displacement within 0.1 %, peak tension no higher than the concurrent start's, no
-    drive below -5 % of its running traction, and the take-up's travel at most half the
-    sequenced-breakaway start's; the strategies are simulated here on the same mesh."""
-    from seqopt.simulate import compile_model, simulate
+    """The 1 km pouch problem on 200 elements, full and empty belt: converged and
+    verified, equal displacement within 0.1 %, and on every loading case: peak tension no
+    higher than the concurrent start's, no drive below -5 % of its running traction, and
+    the take-up's travel at most half the sequenced-breakaway start's; the strategies are
+    simulated here on the same mesh."""
     from seqopt.strategies import make_schedule, wave_delays
 
     lp = load_problem("robinson2016_pouch_1km")
@@ -182,6 +241,7 @@ def test_default_problem_meets_the_targets_of_its_issue():
         return max(abs(metrics["takeup"]["min_travel_m"]),
                    abs(metrics["takeup"]["max_travel_m"]))
 
+    assert {r.mesh.loading for r in res.results} == {"full", "empty"}
     for r in res.results:
         case = r.mesh.loading
         compiled = compile_model(lp.model, case, 200)

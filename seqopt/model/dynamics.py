@@ -249,13 +249,28 @@ class BeltDynamics:
             net[i] = F[i] - F[im] - f_s
         return st, total, net, pouch
 
+    def drive_inputs(self, t, p):
+        """The drives' reference speeds (m/s) and accelerations (m/s^2) at time t, as lists
+        in running order, and whether the drives have power (1) or not (0)."""
+        refs = [self.reference(t, p, k) for k in range(self.n_drives)]
+        t_fail = p[PARAMS_PER_DRIVE * self.n_drives]
+        powered = m.if_else(t < t_fail, 1.0, 0.0)
+        return [r[0] for r in refs], [r[1] for r in refs], powered
+
     def rhs(self, t, y, p, lib):
-        """dy/dt of the whole model, in vector form on CasADi symbols (``lib`` = casadi)."""
+        """dy/dt of the whole model at time t under the parameters ``p`` (the drives'
+        profiles, see the module docstring), on CasADi symbols (``lib`` = casadi)."""
+        v_ref, a_ref, powered = self.drive_inputs(t, p)
+        return self.rhs_given_reference(y, v_ref, a_ref, powered, lib)
+
+    def rhs_given_reference(self, y, v_ref, a_ref, powered, lib):
+        """dy/dt of the whole model for given drive references (lists of speeds and
+        accelerations in running order) and power (1 or 0): the one right-hand side,
+        which :meth:`rhs` feeds from the breakpoint profiles of ``p`` and the optimiser
+        from profiles it evaluates segment by segment on its own mesh."""
         n = self.n_nodes
         st, total, net, pouch = self._forces(y, lib)
         x, v, F, xc, vc, xs, vs = (st[k] for k in ("x", "v", "F", "xc", "vc", "xs", "vs"))
-        t_fail = p[PARAMS_PER_DRIVE * self.n_drives]
-        powered = m.if_else(t < t_fail, 1.0, 0.0)
 
         # node law (eq 4.35) for every node, then the special nodes are overwritten
         drag = self.drag_N(v, lib.DM(self.drag_other_N), lib.DM(self.drag_irr_N))
@@ -272,9 +287,10 @@ class BeltDynamics:
             dv[i] = (net[i] - self.pouch_G11_N[j]) / self.pouch_M11_kg[j]
 
         for k, i in enumerate(self.drive_nodes):
-            _v_ref, a_ref = self.reference(t, p, k)
-            free = dv[i] + self.free_drive_force_N(t, p, k, v[i], powered) / self._drive_node_mass(k)
-            dv[i] = powered * a_ref + (1 - powered) * free if self.velocity_controlled[k] else free
+            force = self.free_drive_force_N(k, v_ref[k], v[i], powered)
+            free = dv[i] + force / self._drive_node_mass(k)
+            dv[i] = (powered * a_ref[k] + (1 - powered) * free if self.velocity_controlled[k]
+                     else free)
 
         # element law (eq 4.31 / 6.5), both spans at the take-up lengthened by its travel
         at_takeup = np.zeros(n)
@@ -300,11 +316,11 @@ class BeltDynamics:
             return float(self.pouch_M11_kg[self.pouch_drives.index(k)])
         return float(self.mass_kg[i])
 
-    def free_drive_force_N(self, t, p, k, v, powered):
-        """Force of a drive whose node is free: the saturating speed controller of a
-        torque-controlled drive while powered; after a power failure the holding brake
-        (a smooth Coulomb force) and the anti-rollback (a one-way viscous stop)."""
-        v_ref, _ = self.reference(t, p, k)
+    def free_drive_force_N(self, k, v_ref, v, powered):
+        """Force of drive k on its node when the node is free (N): the saturating speed
+        controller of a torque-controlled drive while powered (``v_ref`` its reference,
+        ``v`` the node's speed, m/s); after a power failure the holding brake (a smooth
+        Coulomb force) and the anti-rollback (a one-way viscous stop)."""
         Fr = self.rated_traction_N[k]
         motor = 0.0
         if not self.velocity_controlled[k]:
@@ -315,32 +331,40 @@ class BeltDynamics:
 
     def outputs(self, t, y, p, lib):
         """Element tensions (N), drive tractions (N), drive reference speeds (m/s), take-up
-        travel (m)."""
+        travel (m) at time t under the parameters ``p``."""
+        v_ref, a_ref, powered = self.drive_inputs(t, p)
+        return self.outputs_given_reference(y, v_ref, a_ref, powered, lib)
+
+    def outputs_given_reference(self, y, v_ref, a_ref, powered, lib):
+        """:meth:`outputs` for given drive references and power (see
+        :meth:`rhs_given_reference`)."""
         st, total, net, _pouch = self._forces(y, lib)
         v = st["v"]
-        t_fail = p[PARAMS_PER_DRIVE * self.n_drives]
-        powered = m.if_else(t < t_fail, 1.0, 0.0)
         pouch_node = {self.drive_nodes[k]: j for j, k in enumerate(self.pouch_drives)}
-        tractions, vrefs = [], []
+        tractions = []
         for k, i in enumerate(self.drive_nodes):
-            v_ref, a_ref = self.reference(t, p, k)
-            vrefs.append(v_ref)
             # the force that holds the node on its profile (section 4.2.6)
             if i in pouch_node:
                 j = pouch_node[i]
-                held = self.pouch_M11_kg[j] * a_ref - net[i] + self.pouch_G11_N[j]
+                held = self.pouch_M11_kg[j] * a_ref[k] - net[i] + self.pouch_G11_N[j]
             else:
-                held = (self.mass_kg[i] * a_ref - net[i] + self.gravity_N[i]
+                held = (self.mass_kg[i] * a_ref[k] - net[i] + self.gravity_N[i]
                         + self.drag_N(v[i], self.drag_other_N[i], self.drag_irr_N[i]))
-            free = self.free_drive_force_N(t, p, k, v[i], powered)
+            free = self.free_drive_force_N(k, v_ref[k], v[i], powered)
             tractions.append(powered * held + (1 - powered) * free
                              if self.velocity_controlled[k] else free)
-        return total, lib.vertcat(*tractions), lib.vertcat(*vrefs), st["xc"]
+        return total, lib.vertcat(*tractions), lib.vertcat(*v_ref), st["xc"]
 
     # ------------------------------------------------------------------ CasADi functions
     def functions(self):
-        """CasADi functions ``ode(t, y, p) -> dy/dt`` and ``out(t, y, p) -> (tension,
-        traction, v_ref, xc)``, built from :meth:`rhs` and :meth:`outputs` on SX symbols."""
+        """CasADi functions built on SX symbols from the one right-hand side:
+
+        * ``ode(t, y, p) -> dy/dt`` and ``out(t, y, p) -> (tension, traction, v_ref, xc)``,
+          the drives following the breakpoint profiles of ``p`` (the simulator's);
+        * ``ode_held(y, v_ref, a_ref)`` and ``out_held(y, v_ref, a_ref)``, the same with the
+          drives' references given and the drives powered (the optimiser's, whose mesh
+          knows on which segment of each profile every point lies).
+        """
         import casadi as ca
 
         t = ca.SX.sym("t")
@@ -350,7 +374,17 @@ class BeltDynamics:
         tension, traction, vref, xc = self.outputs(t, y, p, ca)
         out = ca.Function("out", [t, y, p], [tension, traction, vref, xc], ["t", "y", "p"],
                           ["tension", "traction", "v_ref", "xc"])
-        return ode, out, (t, y, p)
+        K = self.n_drives
+        v_ref = ca.SX.sym("v_ref", K)
+        a_ref = ca.SX.sym("a_ref", K)
+        vs, accs = [v_ref[k] for k in range(K)], [a_ref[k] for k in range(K)]
+        ode_held = ca.Function("ode_held", [y, v_ref, a_ref],
+                               [self.rhs_given_reference(y, vs, accs, 1.0, ca)],
+                               ["y", "v_ref", "a_ref"], ["dy"])
+        tension, traction, _vref, xc = self.outputs_given_reference(y, vs, accs, 1.0, ca)
+        out_held = ca.Function("out_held", [y, v_ref, a_ref], [tension, traction, xc],
+                               ["y", "v_ref", "a_ref"], ["tension", "traction", "xc"])
+        return ode, out, ode_held, out_held, (t, y, p)
 
 
 def build_dynamics(mesh: Mesh, shapes: tuple[str, ...] | None = None,

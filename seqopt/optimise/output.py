@@ -28,12 +28,16 @@ def summary_markdown(lp: LoadedProblem, res: OptimisationResult) -> str:
              f"Problem `{lp.source}`, loading {', '.join(lp.problem.loading)}, "
              f"{v['elements']} elements, start {lp.problem.start.duration_s:g} s.", "",
              "## Solver", "",
-             "| stage | elements | status | iterations | wall time s | objective |",
-             "|---|---:|---|---:|---:|---:|"]
-    for st in res.stages:
-        lines.append(f"| {st.stage} | {st.elements} | {st.status} | {st.iterations} | "
-                     f"{st.wall_time_s:.1f} | {st.objective:.5g} |")
-    lines += ["", f"Warm start: {res.warm_start}. Total wall time {res.wall_time_s:.1f} s.", "",
+             "| round | elements | phases | intervals | status | iterations | build s | "
+             "solve s | objective | forward check | then refined |",
+             "|---:|---:|---:|---:|---|---:|---:|---:|---:|---|---|"]
+    for i, r in enumerate(res.rounds, 1):
+        lines.append(f"| {i} | {r.elements} | {r.phases} | {r.intervals} | {r.status} | "
+                     f"{r.iterations} | {r.build_time_s:.1f} | {r.solve_time_s:.1f} | "
+                     f"{r.objective:.5g} | {'passed' if r.forward_passed else 'failed'} | "
+                     f"{r.refined or '-'} |")
+    lines += ["", f"Warm start: {res.warm_start}. Total wall time {res.wall_time_s:.1f} s, "
+                  f"{res.forward_runs} forward runs.", "",
               "## Verification by forward simulation", "",
               f"- passed: **{'yes' if v['passed'] else 'NO'}**",
               f"- peak tension: forward {v['forward_peak_tension_N'] / 1e3:.2f} kN, collocation "

@@ -104,6 +104,48 @@ def start_position_m(t_s, T0_s, T1_s, T2_s, Tf_s, creep_speed_m_s, speed_m_s, sh
     return ramp + creep + s_part + run
 
 
+PROFILE_SEGMENTS = ("rest", "ramp", "creep", "s_curve", "run")
+
+
+def segment_motion(segment: str, t_s, T0_s, T1_s, T2_s, Tf_s, creep_speed_m_s, speed_m_s,
+                   shape="harrison"):
+    """Position (m), speed (m/s) and acceleration (m/s^2) of the breakpoint start profile
+    (Fig. 6.21) at times ``t_s`` known to lie in one of its segments, without the
+    clipping and switching of :func:`start_speed_m_s`.
+
+    ``segment`` is one of :data:`PROFILE_SEGMENTS`: ``rest`` (t <= T0), ``ramp``
+    (T0..T1), ``creep`` (T1..T2), ``s_curve`` (T2..Tf), ``run`` (t >= Tf). Inside its
+    segment each expression is smooth in t and in the breakpoints, which is what a mesh
+    whose interval boundaries follow the breakpoints needs. The position is the integral
+    of the speed (eq 6.26 at t = Ts); the S-curve is Harrison's (eq 4.84), Nordell's
+    (eqs 4.85-4.86) or linear.
+    """
+    vc, v = creep_speed_m_s, speed_m_s
+    zero = 0.0 * t_s
+    if segment == "rest":
+        return zero, zero, zero
+    ramp_end_m = vc * (T1_s - T0_s) / 2.0
+    if segment == "ramp":
+        if vc == 0:  # no creep speed: the ramp has no length and moves nothing
+            return zero, zero, zero
+        u = t_s - T0_s
+        d1 = T1_s - T0_s
+        return vc * u**2 / (2.0 * d1), vc * u / d1, vc / d1 + zero
+    creep_end_m = ramp_end_m + vc * (T2_s - T1_s)
+    if segment == "creep":
+        return ramp_end_m + vc * (t_s - T1_s), vc + zero, zero
+    d2 = Tf_s - T2_s
+    if segment == "s_curve":
+        tau = (t_s - T2_s) / d2
+        x = creep_end_m + vc * tau * d2 + (v - vc) * d2 * s_curve_integral(tau, shape)
+        return (x, vc + (v - vc) * s_curve_fraction(tau, shape),
+                (v - vc) * s_curve_rate(tau, shape) / d2)
+    if segment == "run":
+        return creep_end_m + (vc + v) * d2 / 2.0 + v * (t_s - Tf_s), v + zero, zero
+    raise ValueError(f"unknown profile segment '{segment}' (one of "
+                     f"{', '.join(PROFILE_SEGMENTS)})")
+
+
 def start_distance_m(T0_s, T1_s, T2_s, Tf_s, Ts_s, creep_speed_m_s, speed_m_s, shape="harrison"):
     """Distance a drive travels by Ts on the breakpoint profile (eq 6.26), m.
 

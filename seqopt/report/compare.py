@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from seqopt.errors import InputError
-from seqopt.limits import Violation, check_limits, min_tension_limit_N
+from seqopt.limits import Violation, check_limits, min_tension_on_mesh_N
 from seqopt.schema.problem import LoadedProblem, load_problem
 from seqopt.schema.schedule import Schedule, load_schedule
 from seqopt.simulate import CompiledModel, SimulationResult, compile_model, simulate
@@ -55,7 +55,7 @@ class Run:
 
         mesh = self.result.mesh
         T = self.result.element_tension_N
-        floor = min_tension_limit_N(problem, self.result)
+        floor = min_tension_on_mesh_N(problem, self.result.mesh)
         out = []
         for a, b, first, count in sections(mesh):
             el = section_elements(first, count, mesh.n_elements)

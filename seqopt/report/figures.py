@@ -151,7 +151,7 @@ def tension_map(comp: Comparison, loading: str):
 def tension_envelopes(comp: Comparison, loading: str):
     """The highest (solid) and lowest (dashed) tension over time at each point of the
     belt (kN), one colour per schedule, with the problem's tension limits."""
-    from seqopt.limits import min_tension_limit_N
+    from seqopt.limits import min_tension_on_mesh_N
 
     runs = comp.runs_for(loading)
     fig, axes = new_figure(11.0, 5.2)
@@ -167,7 +167,7 @@ def tension_envelopes(comp: Comparison, loading: str):
     mid = run.result.mesh.element_midpoints_m()
     ax.axhline(comp.problem.max_tension_N / 1e3, color="firebrick", lw=1.2, ls="-.",
                label="maximum tension allowed")
-    ax.step(mid, min_tension_limit_N(comp.problem, run.result) / 1e3, where="mid",
+    ax.step(mid, min_tension_on_mesh_N(comp.problem, run.result.mesh) / 1e3, where="mid",
             color="firebrick", lw=1.2, ls=":", label="minimum tension allowed")
     mark_drives(ax, run)
     mark_sides(ax, run)

@@ -106,7 +106,41 @@ class Decision(Strict):
     min_s_curve_s: Annotated[float, Field(gt=0, le=3600)] = 2.0
     max_T0_s: Annotated[float, Field(ge=0, le=3600)] | None = None
     settle_s: Annotated[float, Field(ge=0, le=600)] = 5.0
-    intervals_per_s: Annotated[float, Field(gt=0, le=100)] = 4.0
+
+
+class SolverOptions(Strict):
+    """How the optimiser transcribes and solves the problem (``[solver]`` in a problem
+    file, ``--solver KEY=VALUE`` on the command line). The defaults are the settings the
+    benchmarks were measured with.
+
+    * mesh: collocation intervals of about ``interval_s`` between consecutive breakpoints
+      (no interval straddles one), Radau points of ``degree``, and the path limits also at
+      ``limit_points`` extra points inside each interval;
+    * continuation: the first NLP on ``coarse_elements`` elements when the problem's mesh
+      is finer; the loop refines elements only when the forward check on the problem's
+      mesh fails;
+    * the loop: at most ``max_rounds`` solves, each followed by a forward simulation;
+    * IPOPT: ``max_iter``, ``tol``, ``acceptable_tol``, ``linear_solver``, ``mu_strategy``
+      (the barrier update: ``adaptive`` took half the iterations of ``monotone`` on the
+      1 km problem);
+    * verification: the forward run may exceed a limit by ``limit_tolerance`` of its size,
+      its peak tension may differ from the collocation's by ``peak_agreement``, and the
+      drives' distances by ``displacement_tolerance``.
+    """
+
+    interval_s: Annotated[float, Field(gt=0.01, le=10.0)] = 1.0
+    degree: Annotated[int, Field(ge=1, le=9)] = 3
+    limit_points: Annotated[int, Field(ge=0, le=10)] = 1
+    coarse_elements: Annotated[int, Field(ge=4, le=20000)] = 40
+    max_rounds: Annotated[int, Field(ge=1, le=20)] = 4
+    max_iter: Annotated[int, Field(ge=1, le=100000)] = 500
+    tol: Annotated[float, Field(gt=0, le=1.0)] = 1e-6
+    acceptable_tol: Annotated[float, Field(gt=0, le=1.0)] = 1e-4
+    linear_solver: Literal["mumps", "spral", "ma27", "ma57", "ma86", "ma97"] = "mumps"
+    mu_strategy: Literal["adaptive", "monotone"] = "adaptive"
+    limit_tolerance: Annotated[float, Field(ge=0, le=0.5)] = 0.01
+    peak_agreement: Annotated[float, Field(gt=0, le=0.5)] = 0.02
+    displacement_tolerance: Annotated[float, Field(gt=0, le=0.1)] = 1e-3
 
 
 class Problem(Strict):
@@ -118,6 +152,7 @@ class Problem(Strict):
     limits: Limits = Limits()
     objective: Objective = Objective()
     decision: Decision = Decision()
+    solver: SolverOptions = SolverOptions()
 
     @model_validator(mode="after")
     def _feasible_bounds(self):

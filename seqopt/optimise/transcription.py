@@ -1,0 +1,567 @@
+"""Direct collocation of the start problem on a mesh that follows the breakpoints.
+
+The horizon [0, Ts + settle] is cut into phases at every drive's breakpoints T0..Tf (in
+the order a warm-start schedule gives them, kept as constraints), at Ts and at the end.
+Each phase has its own number of intervals and its own time scaling: its intervals are
+``(B[p+1] - B[p]) / n_p`` long, where the boundaries B are decision variables. So no
+interval straddles a breakpoint, and inside a phase every drive is on one known segment
+of its profile (``physics.profiles.segment_motion``): the drives' positions, speeds and
+accelerations at the points are smooth in the breakpoints, with no switching.
+
+On each interval the free states are Lagrange polynomials through the interval start and
+``degree`` Radau points; the model's right-hand side (the one of
+:meth:`BeltDynamics.rhs_given_reference`, compiled as ``CompiledModel.ode_held``) must hold
+at each point. The velocity-held drives' nodes are not free: their position and speed
+are the profile's, so equal displacement is exact. The path limits of
+:func:`seqopt.limits.path_limits` and the objective's peaks hold at the collocation points,
+at ``limit_points`` extra points inside every interval (the polynomials evaluated there,
+no new variables), and at the start of every phase, where a drive's acceleration jumps.
+
+Scaling: free displacements and speeds are collocated relative to a numeric frame (the
+drives' mean motion under the warm start at each point), in metres and m/s, because the
+forces come from millimetres between neighbours; element forces relative to the reference
+tension; limits by their sizes; the objective's peak in units of the reference tension.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from seqopt.limits import Signals, path_limits
+from seqopt.optimise.objective import objective_terms, reference_tension_N
+from seqopt.physics import profiles
+from seqopt.schema.schedule import Schedule, schedule_of_breakpoints
+from seqopt.simulate import CompiledModel
+
+BREAKPOINTS = ("T0_s", "T1_s", "T2_s", "Tf_s")
+RELATIVE_POSITION_SCALE_M = 1.0    # about the take-up's travel and the belt's stretch
+RELATIVE_SPEED_SCALE_M_S = 1.0     # about the creep speed and the waves' speed swings
+
+
+def radau_matrices(degree: int):
+    """Collocation points tau (with 0) and the derivative matrix C of the Lagrange basis:
+    the derivative at point j of the interpolant is sum_r C[r, j] x_r / h."""
+    import casadi as ca
+
+    tau = np.append(0.0, ca.collocation_points(degree, "radau"))
+    C = np.zeros((degree + 1, degree + 1))
+    for r in range(degree + 1):
+        coeff = lagrange_basis(tau, r)
+        dpoly = np.polyder(coeff)
+        for j in range(degree + 1):
+            C[r, j] = np.polyval(dpoly, tau[j])
+    return tau, C
+
+
+def lagrange_basis(tau: np.ndarray, r: int) -> np.ndarray:
+    """Polynomial coefficients of the r-th Lagrange basis polynomial through ``tau``."""
+    coeff = np.array([1.0])
+    for s in range(len(tau)):
+        if s != r:
+            coeff = np.convolve(coeff, [1.0, -tau[s]]) / (tau[r] - tau[s])
+    return coeff
+
+
+def breakpoint_rows(schedule: Schedule) -> np.ndarray:
+    """Drives x [T0, T1, T2, Tf] of a schedule, s."""
+    return np.array([[getattr(d, b) for b in BREAKPOINTS] for d in schedule.drives], float)
+
+
+@dataclass
+class PhaseMesh:
+    """The phases of the horizon: ``order`` lists the breakpoints (drive, index into T0..Tf)
+    in time order; phase p runs from boundary p to p + 1 of [0, *order, Ts, t_end] and
+    has ``intervals[p]`` intervals."""
+
+    order: list[tuple[int, int]]
+    intervals: list[int]
+    Ts: float
+    t_end: float
+
+    @property
+    def n_phases(self) -> int:
+        return len(self.order) + 2
+
+    def segments(self, n_drives: int) -> list[list[str]]:
+        """Per phase, the profile segment each drive is on."""
+        out = []
+        passed = [0] * n_drives
+        for p in range(self.n_phases):
+            out.append([profiles.PROFILE_SEGMENTS[c] for c in passed])
+            if p < len(self.order):
+                passed[self.order[p][0]] += 1
+        return out
+
+    def boundaries(self, T) -> list:
+        """Phase boundaries for breakpoint rows ``T`` (numbers or symbols)."""
+        return [0.0, *[T[k][j] for k, j in self.order], self.Ts, self.t_end]
+
+    @staticmethod
+    def from_breakpoints(T: np.ndarray, Ts: float, t_end: float, interval_s: float,
+                         order: list[tuple[int, int]] | None = None,
+                         at_least: list[int] | None = None) -> "PhaseMesh":
+        """Phases in the time order of breakpoint rows ``T`` (ties: by breakpoint index,
+        then drive), each with intervals of about ``interval_s`` and at least one (or
+        ``at_least[p]``)."""
+        K = T.shape[0]
+        if order is None:
+            order = sorted(((k, j) for k in range(K) for j in range(4)),
+                           key=lambda kj: (T[kj[0], kj[1]], kj[1], kj[0]))
+        b = [0.0, *[T[k, j] for k, j in order], Ts, t_end]
+        n = [max(1, int(math.ceil((b[p + 1] - b[p]) / interval_s - 1e-6)))
+             for p in range(len(b) - 1)]
+        if at_least is not None:
+            n = [max(a, c) for a, c in zip(n, at_least)]
+        return PhaseMesh(order=list(order), intervals=n, Ts=Ts, t_end=t_end)
+
+
+@dataclass
+class CaseBlock:
+    """One loading case's part of the NLP."""
+
+    compiled: CompiledModel
+    free: np.ndarray            # indices of the collocated states
+    held_x: np.ndarray          # state indices of the velocity-held drives' positions
+    held_v: np.ndarray
+    held_drives: list[int]
+    scale: np.ndarray           # of the free states
+    rel_x: np.ndarray           # 1 where a free state is a displacement collocated relative
+    rel_v: np.ndarray           # to the frame (:meth:`StartNLP._offset`), 1 for a speed
+    Z: object = None            # MX n_free x n_pts, scaled
+    signals: Signals = None     # at collocation and extra points
+    collocation_signals: Signals = None  # at the collocation points alone
+    z_index: slice = None       # where Z sits in the NLP's variables
+    limits: list = field(default_factory=list)
+
+
+class StartNLP:
+    """The start problem over its loading cases, transcribed on a :class:`PhaseMesh`.
+
+    ``cases``: compiled models, one per loading case (same mesh); ``mesh``: the phases;
+    ``reference``: the schedule whose motion is the relative states' frame and whose
+    mesh times are the points' initial times (the warm start).
+    """
+
+    def __init__(self, lp, cases: list[CompiledModel], mesh: PhaseMesh, reference: Schedule,
+                 options):
+        import casadi as ca
+
+        self.ca = ca
+        self.lp, self.pb, self.opt = lp, lp.problem, options
+        self.mesh = mesh
+        self.degree = options.degree
+        self.tau, self.C = radau_matrices(self.degree)
+        self.Ts = self.pb.start.duration_s
+        self.vc = self.pb.start.creep_speed_m_s
+        self.v = lp.speed_m_s
+        self.shape = reference.drives[0].shape
+        self.Tr = reference_tension_N(lp)
+        self.drive_names = cases[0].mesh.drive_names
+        self.K = len(self.drive_names)
+        self.reference = reference
+        self.segments = mesh.segments(self.K)
+        self._layout_points()
+        self._w, self._w0, self._lbw, self._ubw, self._wname = [], [], [], [], []
+        self._g, self._lbg, self._ubg, self._gname = [], [], [], []
+        self.groups: dict[str, list[tuple[int, int]]] = {}
+        self._n_w = 0
+        self._n_g = 0
+        # decisions: the breakpoints, drive-major
+        self.T_sym = self._variable("breakpoints", 4 * self.K, breakpoint_rows(reference).ravel(),
+                                    0.0, self.Ts)
+        self.T = [self.T_sym[4 * k:4 * k + 4] for k in range(self.K)]
+        self._breakpoint_constraints()
+        self.cases = [self._case(c) for c in cases]
+        for c in self.cases:
+            self._dynamics(c)
+        self._limits()
+        self._objective()
+
+    # ------------------------------------------------------------------ bookkeeping
+    def _variable(self, name, n, x0, lb, ub):
+        sym = self.ca.MX.sym(name, n)
+        self._w.append(sym)
+        self._w0.append(np.broadcast_to(np.asarray(x0, float), (n,)).copy())
+        self._lbw.append(np.broadcast_to(np.asarray(lb, float), (n,)).copy())
+        self._ubw.append(np.broadcast_to(np.asarray(ub, float), (n,)).copy())
+        self._wname.append((name, slice(self._n_w, self._n_w + n)))
+        self._n_w += n
+        return sym
+
+    def _constrain(self, group: str, expr, lb, ub):
+        """Rows ``lb <= expr <= ub``, remembered under ``group`` so that a failed solve can
+        name the group it violates most."""
+        expr = self.ca.vec(expr)
+        n = expr.shape[0]
+        if n == 0:
+            return
+        self._g.append(expr)
+        self._lbg.append(np.broadcast_to(np.asarray(lb, float), (n,)).copy())
+        self._ubg.append(np.broadcast_to(np.asarray(ub, float), (n,)).copy())
+        self.groups.setdefault(group, []).append((self._n_g, self._n_g + n))
+        self._n_g += n
+
+    def violations(self, g) -> dict[str, float]:
+        """Largest violation of each constraint group at a point (scaled units)."""
+        g = np.asarray(g, float).ravel()
+        lbg, ubg = np.concatenate(self._lbg), np.concatenate(self._ubg)
+        viol = np.maximum(np.maximum(lbg - g, g - ubg), 0.0)
+        return {name: float(max(viol[a:b].max(initial=0.0) for a, b in spans))
+                for name, spans in self.groups.items()}
+
+    # ------------------------------------------------------------------ the mesh
+    def _layout_points(self):
+        """Per point: its phase, and its place in the phase (a numeric fraction, so that its
+        time is B[p] + c (B[p+1] - B[p])); the same for the extra limit points."""
+        d, msh = self.degree, self.mesh
+        col_phase, col_frac, ext_phase, ext_frac = [], [], [], []
+        self.interval_phase, self.extra_interval = [], []
+        interior = [(q + 0.5) / self.opt.limit_points for q in range(self.opt.limit_points)]
+        for p, n_p in enumerate(msh.intervals):
+            for i in range(n_p):
+                self.interval_phase.append(p)
+                for j in range(1, d + 1):
+                    col_phase.append(p)
+                    col_frac.append((i + self.tau[j]) / n_p)
+                # the phase's start (where a drive's acceleration jumps), then inside
+                extra = ([0.0] if i == 0 else []) + interior
+                for tau in extra:
+                    ext_phase.append(p)
+                    ext_frac.append((i + tau) / n_p)
+                    self.extra_interval.append((len(self.interval_phase) - 1, tau))
+        self.col_phase, self.col_frac = np.array(col_phase), np.array(col_frac)
+        self.ext_phase, self.ext_frac = np.array(ext_phase), np.array(ext_frac)
+        self.n_intervals = len(self.interval_phase)
+        self.n_pts = len(col_phase)
+        self.n_ext = len(ext_phase)
+
+    def point_times(self, T, extra: bool = False):
+        """Times of the collocation (or extra) points for breakpoint rows ``T`` (numbers:
+        an array; symbols: a 1 x n row)."""
+        B = self.mesh.boundaries(T)
+        phase, frac = ((self.ext_phase, self.ext_frac) if extra
+                       else (self.col_phase, self.col_frac))
+        if isinstance(T, np.ndarray):
+            B = np.array(B, float)
+            return B[phase] + frac * (B[phase + 1] - B[phase])
+        ca = self.ca
+        parts = []
+        for p in range(self.mesh.n_phases):
+            sel = np.nonzero(phase == p)[0]
+            if sel.size:
+                parts.append(B[p] + (B[p + 1] - B[p]) * ca.DM(frac[sel]).T)
+        return ca.horzcat(*parts)
+
+    def _drive_motion(self, t_row, extra: bool):
+        """Per drive, rows of position, speed and acceleration at the points, each point on
+        the segment its phase puts it on."""
+        ca = self.ca
+        phase = self.ext_phase if extra else self.col_phase
+        xs, vs, accs = [], [], []
+        for k in range(self.K):
+            T = self.T[k]
+            px, pv, pa = [], [], []
+            start = 0
+            for p in range(self.mesh.n_phases):
+                count = int(np.count_nonzero(phase == p))
+                if not count:
+                    continue
+                t = t_row[:, start:start + count]
+                x, v, a = profiles.segment_motion(self.segments[p][k], t, T[0], T[1], T[2],
+                                                  T[3], self.vc, self.v, self.shape)
+                px.append(x)
+                pv.append(v)
+                pa.append(a)
+                start += count
+            xs.append(ca.horzcat(*px))
+            vs.append(ca.horzcat(*pv))
+            accs.append(ca.horzcat(*pa))
+        return xs, vs, accs
+
+    def _frame(self, times: np.ndarray):
+        """Mean position (m) and speed (m/s) of the drives under the reference schedule."""
+        rows = breakpoint_rows(self.reference)
+        x = sum(profiles.start_position_m(times, *T, self.vc, self.v, self.shape)
+                for T in rows) / self.K
+        v = sum(profiles.start_speed_m_s(times, *T, self.vc, self.v, self.shape)
+                for T in rows) / self.K
+        return x, v
+
+    # ------------------------------------------------------------------ set-up
+    def _breakpoint_constraints(self):
+        d = self.pb.decision
+        Ts = self.Ts
+        max_T0 = d.max_T0_s if d.max_T0_s is not None else 0.5 * Ts
+        creep = self.vc > 0
+        lo_f = d.min_duration_s if d.min_duration_s is not None else -np.inf
+        for T in self.T:
+            self._constrain("breakpoint order", T[0], 0.0, max_T0)
+            if creep:
+                self._constrain("breakpoint order", T[1] - T[0], d.min_ramp_s, np.inf)
+                self._constrain("breakpoint order", T[2] - T[1], 0.0, np.inf)
+            else:  # no creep speed: the ramp and creep phases do not exist
+                self._constrain("breakpoint order", self.ca.vertcat(T[1] - T[0], T[2] - T[1]),
+                                0.0, 0.0)
+            self._constrain("breakpoint order", T[3] - T[2], d.min_s_curve_s, np.inf)
+            self._constrain("breakpoint order", T[3], lo_f, Ts)
+        # the mesh's phases keep their order (rows between breakpoints of different
+        # drives; a drive's own order is above)
+        self.order_rows = []
+        for (ka, ja), (kb, jb) in zip(self.mesh.order, self.mesh.order[1:]):
+            if ka != kb:
+                self.order_rows.append(self._n_g)
+                self._constrain("phase order", self.T[kb][jb] - self.T[ka][ja], 0.0, np.inf)
+            else:
+                self.order_rows.append(None)
+        # equal displacement at Ts (eq 6.26): linear in the breakpoints
+        dist = [profiles.start_distance_m(T[0], T[1], T[2], T[3], Ts, self.vc, self.v)
+                for T in self.T]
+        for k in range(1, self.K):
+            self._constrain("equal displacement", dist[k] - dist[0], 0.0, 0.0)
+
+    def _case(self, compiled: CompiledModel) -> CaseBlock:
+        dyn = compiled.dyn
+        sl = dyn.slices()
+        held = [k for k in range(self.K) if dyn.velocity_controlled[k]]
+        held_x = np.array([sl["x"].start + dyn.drive_nodes[k] for k in held], int)
+        held_v = np.array([sl["v"].start + dyn.drive_nodes[k] for k in held], int)
+        fixed = set(held_x) | set(held_v)
+        if dyn.takeup_kind == "winch_displacement":
+            fixed |= {sl["xc"].start, sl["vc"].start}
+        free = np.array([i for i in range(dyn.n_states) if i not in fixed], int)
+        scale = np.ones(dyn.n_states)
+        rel_x, rel_v = np.zeros(dyn.n_states), np.zeros(dyn.n_states)
+        for key in ("x", "xs"):
+            rel_x[sl[key]] = 1.0
+            scale[sl[key]] = RELATIVE_POSITION_SCALE_M
+        for key in ("v", "vs"):
+            rel_v[sl[key]] = 1.0
+            scale[sl[key]] = RELATIVE_SPEED_SCALE_M_S
+        scale[sl["F"]] = self.Tr
+        scale[sl["xc"]] = max(1.0, 0.25 * (dyn.travel_max_m - dyn.travel_min_m))
+        scale[sl["vc"]] = 0.5
+        return CaseBlock(compiled=compiled, free=free, held_x=held_x, held_v=held_v,
+                         held_drives=held, scale=scale[free], rel_x=rel_x[free],
+                         rel_v=rel_v[free])
+
+    def _offset(self, case: CaseBlock, t):
+        """The free states' frame at times ``t`` (numbers or a symbolic row): the drives'
+        mean motion under the reference schedule, a fixed function of time, so that when
+        the solver moves a phase boundary the frame moves with its points."""
+        ca = self.ca
+        fx, fv = self._frame(t)
+        if isinstance(t, np.ndarray):
+            return np.outer(case.rel_x, fx) + np.outer(case.rel_v, fv)
+        return (ca.mtimes(ca.sparsify(ca.DM(case.rel_x)), fx)
+                + ca.mtimes(ca.sparsify(ca.DM(case.rel_v)), fv))
+
+    def _full_states(self, case: CaseBlock, free_abs, xs, vs, n):
+        """All states at n points: the free ones, the held drives' profile, the rest (a
+        displacement-held winch) at rest; assembled by a row permutation."""
+        ca = self.ca
+        dyn = case.compiled.dyn
+        y0 = dyn.initial_state()
+        blocks, order = [free_abs], list(case.free)
+        if case.held_drives:
+            blocks.append(ca.vertcat(*[xs[k] for k in case.held_drives],
+                                     *[vs[k] for k in case.held_drives]))
+            order += list(case.held_x) + list(case.held_v)
+        rest = np.setdiff1d(np.arange(dyn.n_states), order)
+        if rest.size:
+            blocks.append(ca.repmat(ca.DM(y0[rest]), 1, n))
+            order += list(rest)
+        inverse = np.argsort(np.array(order))
+        return ca.vertcat(*blocks)[list(inverse), :]
+
+    def _dynamics(self, case: CaseBlock):
+        ca, d = self.ca, self.degree
+        dyn = case.compiled.dyn
+        nf, n = len(case.free), self.n_pts
+        y0 = dyn.initial_state()
+        z0 = y0[case.free] / case.scale
+        Z0 = np.tile(z0[:, None], (1, n))
+        case.Z = self._variable(f"states ({case.compiled.mesh.loading})", nf * n, Z0.ravel("F"),
+                                -np.inf, np.inf)
+        case.z_index = self._wname[-1][1]
+        Z = ca.reshape(case.Z, nf, n)
+        S = ca.DM(case.scale)
+        t_col = self.point_times(self.T)
+        xs, vs, accs = self._drive_motion(t_col, extra=False)
+        offset = self._offset(case, t_col)
+        free_abs = ca.repmat(S, 1, n) * Z + offset
+        Y = self._full_states(case, free_abs, xs, vs, n)
+        v_ref, a_ref = ca.vertcat(*vs), ca.vertcat(*accs)
+        F = case.compiled.ode_held.map(n, "serial")(Y, v_ref, a_ref)
+        # collocation equations, all intervals at once: the interval start is the previous
+        # interval's last point (the rest state for the first)
+        A = ca.horzcat(ca.DM(z0), Z + offset / ca.repmat(S, 1, n))
+        D = np.zeros((n + 1, n))
+        for i in range(self.n_intervals):
+            for j in range(d):
+                for r in range(d + 1):
+                    D[i * d + r, i * d + j] = self.C[r, j + 1]
+        deriv = ca.mtimes(A, ca.sparsify(ca.DM(D)))
+        h_row = self._interval_lengths_at_points()
+        resid = deriv - (F[list(case.free), :] / ca.repmat(S, 1, n)) * ca.repmat(h_row, nf, 1)
+        self._constrain("dynamics", resid, 0.0, 0.0)
+
+        tension, traction, xc = case.compiled.out_held.map(n, "serial")(Y, v_ref, a_ref)
+        # the extra points: the interval polynomials evaluated inside, no new variables
+        L = np.zeros((n + 1, self.n_ext))
+        for e, (i, tau) in enumerate(self.extra_interval):
+            for r in range(d + 1):
+                L[i * d + r, e] = np.polyval(lagrange_basis(self.tau, r), tau)
+        A_abs = ca.horzcat(ca.DM(y0[case.free]), free_abs)
+        free_e = ca.mtimes(A_abs, ca.sparsify(ca.DM(L)))
+        t_ext = self.point_times(self.T, extra=True)
+        xe, ve, ae = self._drive_motion(t_ext, extra=True)
+        Ye = self._full_states(case, free_e, xe, ve, self.n_ext)
+        te, qe, xce = case.compiled.out_held.map(self.n_ext, "serial")(
+            Ye, ca.vertcat(*ve), ca.vertcat(*ae))
+        case.signals = Signals(tension_N=ca.horzcat(tension, te),
+                               traction_N=ca.horzcat(traction, qe),
+                               takeup_travel_m=ca.horzcat(xc, xce))
+        case.collocation_signals = Signals(tension, traction, xc)
+
+    def _interval_lengths_at_points(self):
+        """1 x n_pts: the length of the interval each collocation point is in."""
+        ca = self.ca
+        B = self.mesh.boundaries(self.T)
+        parts = []
+        for p, n_p in enumerate(self.mesh.intervals):
+            parts.append(ca.repmat((B[p + 1] - B[p]) / n_p, 1, n_p * self.degree))
+        return ca.horzcat(*parts)
+
+    def _limits(self):
+        terms = {t.name for t in objective_terms(self.lp)}
+        for case in self.cases:
+            for pl in path_limits(self.lp, case.compiled.mesh):
+                if pl.name == "max_tension" and "peak_tension" in terms:
+                    continue  # the peak variable carries the rating: tension <= peak <= rating
+                margin = pl.margin(case.signals)
+                rows = margin / self.ca.repmat(self.ca.DM(pl.size), 1, margin.shape[1])
+                self._constrain(f"{pl.name} limit", rows, 0.0, np.inf)
+
+    def _objective(self):
+        ca = self.ca
+        from seqopt.statics import steady_tensions
+
+        running = {c.compiled.mesh.loading: steady_tensions(c.compiled.mesh).element_tension_N
+                   for c in self.cases}
+        f = 0
+        self.peaks = {}
+        settle = [np.nonzero(self.col_phase == self.mesh.n_phases - 1)[0] for _ in self.cases]
+        for term in objective_terms(self.lp, running):
+            if term.kind == "breakpoints":
+                top = self._variable(term.name, 1, self.Ts, -np.inf, np.inf)
+                for T in self.T:
+                    self._constrain(f"{term.name} (objective)", top - term.signal(T), 0.0, np.inf)
+                f = f + term.weight * top
+                continue
+            if term.kind == "peak":
+                bound = self.lp.max_tension_N / self.Tr if term.name == "peak_tension" else np.inf
+                top = self._variable(term.name, 1, 1.0, -np.inf, bound)
+                self.peaks[term.name] = top
+                for case in self.cases:
+                    s = term.signal(case.signals, case.compiled.mesh.loading)
+                    self._constrain(f"{term.name} (objective)", top - s, 0.0, np.inf)
+                f = f + term.weight * top
+                continue
+            total, count = 0, 0
+            for case, cols in zip(self.cases, settle):
+                sig = case.collocation_signals
+                if term.window == "settle":
+                    sig = Signals(sig.tension_N[:, list(cols)], sig.traction_N[:, list(cols)],
+                                  sig.takeup_travel_m[:, list(cols)])
+                s = term.signal(sig, case.compiled.mesh.loading)
+                total = total + ca.sumsqr(s)
+                count += s.numel()
+            f = f + term.weight * total / max(count, 1)
+        self.f = f
+
+    # ------------------------------------------------------------------ the NLP
+    def nlp(self) -> dict:
+        ca = self.ca
+        return {"x": ca.vertcat(*self._w), "f": self.f, "g": ca.vertcat(*self._g)}
+
+    def bounds(self) -> dict:
+        return {"lbx": np.concatenate(self._lbw), "ubx": np.concatenate(self._ubw),
+                "lbg": np.concatenate(self._lbg), "ubg": np.concatenate(self._ubg)}
+
+    def initial_guess(self, schedule: Schedule, runs) -> np.ndarray:
+        """The NLP's variables from a schedule and its forward runs (one per case), which
+        are interpolated at the points' times under that schedule."""
+        w0 = np.concatenate(self._w0).copy()
+        T = breakpoint_rows(schedule)
+        w0[self._slice("breakpoints")] = T.ravel()
+        t_col = self.point_times(T)
+        peak_values = {}
+        for case, run in zip(self.cases, runs):
+            X = run.states
+            Y = np.vstack([np.interp(t_col, run.t_s, X[i]) for i in case.free])
+            w0[case.z_index] = ((Y - self._offset(case, t_col)) / case.scale[:, None]).ravel("F")
+            peak_values.setdefault("peak_tension", []).append(run.element_tension_N.max())
+            peak_values.setdefault("peak_traction", []).append(run.drive_traction_N.max())
+        for name in self.peaks:
+            w0[self._slice(name)] = max(peak_values[name]) / self.Tr
+        for name, sl in self._wname:
+            if name == "start_time":
+                w0[sl] = float(T[:, 3 if self.pb.decision.min_duration_s else 0].max() / self.Ts)
+        return w0
+
+    def _slice(self, name: str) -> slice:
+        for n, sl in self._wname:
+            if n == name:
+                return sl
+        raise KeyError(name)
+
+    def breakpoints_of(self, w) -> np.ndarray:
+        return np.asarray(w, float).ravel()[self._slice("breakpoints")].reshape(self.K, 4)
+
+    def schedule_of(self, w, strategy: str = "optimised") -> Schedule:
+        return schedule_of_breakpoints(self.lp.model.meta.name, self.drive_names,
+                                       self.breakpoints_of(w), self.Ts, self.vc, self.v,
+                                       self.shape, strategy)
+
+    def objective_scale(self) -> float:
+        """IPOPT's objective scaling factor.
+
+        A peak term is an epigraph: one row per element and point below a variable whose
+        objective gradient is its weight, while the barrier pushes it up with about
+        mu x rows / slack. At IPOPT's initial mu, with slacks of half the reference
+        tension, the push wins by about rows / 5, and the peak would run to its bound
+        before it came down; the objective is scaled by that ratio."""
+        rows = sum(b - a for group, spans in self.groups.items()
+                   if group.endswith("(objective)") for a, b in spans)
+        return max(1.0, rows / 5.0)
+
+    def _evaluator(self):
+        if getattr(self, "_eval", None) is None:
+            ca = self.ca
+            outs = [self.f]
+            for case in self.cases:
+                outs += [case.collocation_signals.tension_N, case.collocation_signals.traction_N]
+            self._eval = ca.Function("evaluate", [ca.vertcat(*self._w)], outs)
+        return self._eval
+
+    def objective_value(self, w) -> float:
+        """The objective at the NLP variables ``w``."""
+        return float(self._evaluator()(w)[0])
+
+    def collocated(self, w) -> list[dict]:
+        """Per case, the tensions and tractions at the collocation points at ``w``, N."""
+        out = self._evaluator()(w)
+        return [{"tension_N": np.asarray(out[1 + 2 * i]), "traction_N": np.asarray(out[2 + 2 * i])}
+                for i in range(len(self.cases))]
+
+    def collocation_peak_N(self, w) -> float:
+        """The highest element tension over the collocation points of every case, N."""
+        return max(float(c["tension_N"].max()) for c in self.collocated(w))
+
+    def size(self) -> dict:
+        return {"variables": int(self._n_w), "constraints": int(self._n_g),
+                "phases": self.mesh.n_phases, "intervals": self.n_intervals,
+                "degree": self.degree, "limit_points": self.opt.limit_points}
