@@ -19,7 +19,7 @@ Limits (problem file, ``[limits]``):
   drives, the incoming one when it brakes) and its rating;
 * ``slip_fraction``: a point contact's traction at most the traction of the slip
   fraction ``max_slip_fraction`` (eq 3.24), which is the slip fraction bound itself (of a
-  point contact's constant caps, the least is imposed and reported under its name);
+  drive's constant caps, the optimiser imposes the least; all are checked);
 * ``traction_reversal``: no drive's traction below ``min_traction_fraction`` of its
   running traction (the statics' steady traction, :func:`running_traction_N`).
 """
@@ -64,6 +64,7 @@ class PathLimit:
     size: np.ndarray
     value: Callable
     bound: Callable
+    imposed: bool = True   # False: implied by a tighter row, checked but not in the NLP
 
     def margin(self, sig: Signals):
         """Rows x instants, >= 0 where the limit holds (in the limit's unit)."""
@@ -167,15 +168,17 @@ def path_limits(problem: LoadedProblem, mesh) -> list[PathLimit]:
                               np.array([size]), neg, t_in)]
         if rated is not None:
             caps.append(("traction", u * rated))
-        if caps:
-            # the least of the constant caps is the one that binds (nearly parallel rows
-            # of the others would only make the NLP degenerate)
-            limit, cap = min(caps, key=lambda lc: lc[1])
+        tightest = min((cap for _name, cap in caps), default=None)
+        for limit, cap in caps:
+            # the looser caps are checked, but not imposed: nearly parallel rows would only
+            # make the NLP degenerate
             bound = (lambda c: (lambda s: _column([c])))(cap)
+            imposed = cap == tightest
             out += [PathLimit(limit, "N", "upper", (f"{name} (driving)",), np.array([cap]),
-                              row, bound),
+                              row, bound, imposed),
                     PathLimit(limit, "N", "upper", (f"{name} (braking)",), np.array([cap]),
-                              neg, bound)]
+                              neg, bound, imposed)]
+            tightest = None if imposed else tightest  # one imposed cap, even at a tie
     if lim.min_traction_fraction is not None:
         running = running_traction_N(mesh)
         floor = lim.min_traction_fraction * np.abs(running)

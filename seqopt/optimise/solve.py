@@ -14,7 +14,10 @@ One loop (:func:`optimise`):
    to the problem's mesh); otherwise in time, doubling the intervals of the phases where
    the forward run breaks a limit or the collocation and the forward run disagree most.
    Between rounds the phases are re-ordered as the optimum's breakpoints lie, and tied
-   breakpoints by the side the order constraints push them to.
+   breakpoints by the side the order constraints push them to;
+5. a verified optimum whose phase order holds tied breakpoints back (the order rows'
+   multipliers push them past each other) is re-solved in the order they push to. The
+   loop returns the best verified optimum of its rounds.
 
 A solve that does not converge raises :class:`~seqopt.errors.ComputationError` naming
 IPOPT's status and the constraint group it violates most; a loop that ends with a
@@ -218,15 +221,43 @@ class _Solved:
     solve_time_s: float
 
 
+def peak_rows(lp, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOptions,
+              also: list[np.ndarray] | None = None) -> list[np.ndarray] | None:
+    """Per case, where the peak tension's epigraph rows are imposed: the elements and points
+    whose tension in the forward ``runs`` of ``schedule`` reaches ``peak_rows_fraction`` of
+    their peak, or where ``also`` says. The others cannot be the peak near this schedule;
+    each of their rows would only add the barrier's push on the peak and a row to every
+    factorisation. The loop checks every point after a solve and adds any that passes the
+    peak."""
+    if opt.peak_rows_fraction <= 0 or lp.problem.objective.peak_tension <= 0:
+        return None
+    probe = StartNLP.__new__(StartNLP)  # the mesh's point times need only the layout
+    probe.opt, probe.mesh, probe.degree = opt, mesh, opt.degree
+    probe.tau, _ = __import__("seqopt.optimise.transcription", fromlist=["radau_matrices"]
+                              ).radau_matrices(opt.degree)
+    probe._layout_points()
+    import casadi  # noqa: F401  (point_times builds rows with it for symbols only)
+    probe.ca = casadi
+    T = breakpoint_rows(schedule)
+    t = np.concatenate([probe.point_times(T), probe.point_times(T, extra=True)])
+    tens = [np.vstack([np.interp(t, r.t_s, r.element_tension_N[:, e])
+                       for e in range(r.element_tension_N.shape[1])]) for r in runs]
+    top = max(float(x.max()) for x in tens)
+    masks = [x >= opt.peak_rows_fraction * top for x in tens]
+    if also is not None:
+        masks = [m | a for m, a in zip(masks, also)]
+    return masks
+
+
 def solve_nlp(lp, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOptions,
-              warm: bool, stage: str, progress=None) -> _Solved:
+              warm: bool, stage: str, progress=None, rows=None) -> _Solved:
     """Build the NLP on ``mesh``, start it at ``schedule`` and its forward ``runs``, and
     solve it; raise :class:`ComputationError` if IPOPT does not converge."""
     import casadi as ca
 
     t0 = time.perf_counter()
-    nlp = StartNLP(lp, list(compiled.values()), mesh, schedule, opt)
-    w0 = nlp.initial_guess(schedule, runs)
+    nlp = StartNLP(lp, list(compiled.values()), mesh, schedule, opt, peak_rows=rows)
+    w0 = nlp.project(nlp.initial_guess(schedule, runs))
     with _Interrupt() as interrupt:
         cb = _iteration_callback(nlp, stage, progress, interrupt)
         solver = ca.nlpsol("seqopt", "ipopt", nlp.nlp(),
@@ -301,28 +332,31 @@ def check_feasible_at_rest(lp: LoadedProblem) -> None:
                              f"({rest.max():.0f} N, loading '{case}'): no schedule can meet it")
 
 
-def _reordered(nlp: StartNLP, w: np.ndarray, lam_g: np.ndarray, tie_s: float = 1e-3):
+def _reordered(nlp: StartNLP, w: np.ndarray, lam_g: np.ndarray, tie_s: float = 1e-3,
+               push_tol: float = 1e-4) -> list[tuple[int, int]]:
     """The phase order of an optimum: its breakpoints sorted by time, and within a tie
     (breakpoints of different drives closer than ``tie_s``) by the way the phase-order
-    rows push them: a breakpoint the rows hold back (it would move earlier) goes first."""
+    rows push them, where they push by more than ``push_tol`` (objective per second): a
+    breakpoint the rows hold back from moving earlier goes first. Ties that no row pushes
+    keep the mesh's order, so an order that is not pushed does not change."""
     T = nlp.breakpoints_of(w)
     push = np.zeros_like(T)
     for (a, b), row in zip(zip(nlp.mesh.order, nlp.mesh.order[1:]), nlp.order_rows):
         if row is None:
             continue
-        lam = lam_g[row]  # row: T_b - T_a >= 0; lam < 0 while it holds them apart
-        push[b] += lam     # b is held back from moving earlier
-        push[a] -= lam     # a is held back from moving later
-    keys = sorted(((k, j) for k in range(T.shape[0]) for j in range(4)),
-                  key=lambda kj: (T[kj]))
-    # group ties and sort each group by the push, keeping each drive's own order
+        lam = lam_g[row]   # row: T_b - T_a >= 0; lam < 0 while it holds them apart
+        if abs(lam) > push_tol:
+            push[b] += lam  # b is held back from moving earlier
+            push[a] -= lam  # a is held back from moving later
+    position = {kj: i for i, kj in enumerate(nlp.mesh.order)}
+    keys = sorted(position, key=lambda kj: (T[kj], position[kj]))
     order, group = [], []
     for kj in keys + [None]:
         if kj is not None and group and T[kj] - T[group[0]] <= tie_s:
             group.append(kj)
             continue
         if group:
-            group.sort(key=lambda g: (push[g], g[1]))
+            group.sort(key=lambda g: (push[g], position[g]))
             order += _own_order_kept(group)
         group = [kj] if kj is not None else []
     return order
@@ -411,12 +445,31 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
     mesh = PhaseMesh.from_breakpoints(T, pb.start.duration_s, pb.start.duration_s + settle,
                                       opt.interval_s)
     rounds: list[Round] = []
-    ver = None
+    notes: list[str] = []
+    extra_rows = None
+    best = None   # the best verified (objective, schedule, verification, results) so far
     for r in range(opt.max_rounds):
         stage = f"round {r + 1} ({n_nlp} elements)"
-        solved = solve_nlp(lp, nlp_c, mesh, sched, runs, opt, warm=r > 0, stage=stage,
-                           progress=progress)
+        rows = peak_rows(lp, nlp_c, mesh, sched, runs, opt, also=extra_rows)
+        try:
+            solved = solve_nlp(lp, nlp_c, mesh, sched, runs, opt, warm=r > 0, stage=stage,
+                               progress=progress, rows=rows)
+        except ComputationError as exc:
+            if best is None:
+                raise
+            # a verified optimum stands; the round that tried to improve on it failed
+            notes.append(f"{stage} did not converge ({exc}); the best verified optimum "
+                         f"of the rounds before stands")
+            log(f"  {notes[-1]}")
+            break
         nlp, w = solved.nlp, solved.w
+        extra_rows = None
+        if rows is not None:
+            # a point left out that passes the peak: impose its rows and solve again
+            top = float(w[nlp._slice("peak_tension")][0]) * nlp.Tr
+            over = [x > top * (1 + 1e-6) for x in nlp.tensions_at_points(w)]
+            if any(o.any() for o in over):
+                extra_rows = [o | m for o, m in zip(over, rows)]
         found = nlp.schedule_of(w)
         peak = nlp.collocation_peak_N(w)
         runs = run_all(found, nlp_c)
@@ -426,21 +479,37 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
         else:
             results = run_all(found, target)
             ver = verify(lp, found, peak, results, opt)
+        value = nlp.objective_value(w)
         rounds.append(Round(elements=n_nlp, phases=mesh.n_phases, intervals=nlp.n_intervals,
                             variables=nlp.size()["variables"],
                             constraints=nlp.size()["constraints"], status=solved.status,
                             iterations=solved.iterations, build_time_s=solved.build_time_s,
-                            solve_time_s=solved.solve_time_s,
-                            objective=nlp.objective_value(w), forward_passed=ver["passed"]))
+                            solve_time_s=solved.solve_time_s, objective=value,
+                            forward_passed=ver["passed"]))
         log(f"  {stage}: {solved.status} in {solved.iterations} iterations "
-            f"({solved.build_time_s:.1f} s to build, {solved.solve_time_s:.1f} s to solve); "
-            f"forward check {'passed' if ver['passed'] else 'failed'} on {n_target} elements")
-        sched = found
-        if ver["passed"] or r == opt.max_rounds - 1:
+            f"({solved.build_time_s:.1f} s to build, {solved.solve_time_s:.1f} s to solve), "
+            f"objective {value:.5g}; forward check "
+            f"{'passed' if ver['passed'] else 'failed'} on {n_target} elements")
+        if ver["passed"] and extra_rows is None and (best is None or value < best[0]):
+            best = (value, found, ver, results)
+        sched_before, sched = sched, found
+        if r == opt.max_rounds - 1:
             break
         T = nlp.breakpoints_of(w)
         order = _reordered(nlp, w, solved.lam_g)
-        if ver_nlp["passed"] and nlp_c is not target:
+        if extra_rows is not None:
+            rounds[-1].refined = "peak rows: points that pass the peak imposed"
+            sched = sched_before
+            log(f"  then {rounds[-1].refined}")
+            continue
+        if ver["passed"]:
+            if order == mesh.order:
+                break
+            # tied breakpoints the order holds back: let them pass each other
+            mesh = PhaseMesh.from_breakpoints(T, mesh.Ts, mesh.t_end, opt.interval_s,
+                                              order=order)
+            rounds[-1].refined = "order: tied breakpoints re-ordered"
+        elif ver_nlp["passed"] and nlp_c is not target:
             n_nlp, nlp_c = n_target, target
             mesh = PhaseMesh.from_breakpoints(T, mesh.Ts, mesh.t_end, opt.interval_s,
                                               order=order)
@@ -449,10 +518,14 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
         else:
             mesh, what = _refine_in_time(nlp, w, mesh, order, runs, opt, ver_nlp)
             rounds[-1].refined = what
-        log(f"  refined in {rounds[-1].refined}")
-    sched = sched.model_copy(update={"objective_value": rounds[-1].objective})
-    return OptimisationResult(schedule=sched, objective_value=rounds[-1].objective,
+        log(f"  then {rounds[-1].refined}")
+    if best is not None:
+        value, sched, ver, results = best
+    else:
+        value = rounds[-1].objective
+    sched = sched.model_copy(update={"objective_value": value})
+    return OptimisationResult(schedule=sched, objective_value=value,
                               rounds=rounds, verification=ver, results=results,
                               collocation_peak_N=ver["collocation_peak_tension_N"],
                               wall_time_s=time.perf_counter() - t_start, warm_start=warm_name,
-                              forward_runs=forward_runs)
+                              forward_runs=forward_runs, notes=notes)

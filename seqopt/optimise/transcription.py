@@ -103,13 +103,13 @@ class PhaseMesh:
     def from_breakpoints(T: np.ndarray, Ts: float, t_end: float, interval_s: float,
                          order: list[tuple[int, int]] | None = None,
                          at_least: list[int] | None = None) -> "PhaseMesh":
-        """Phases in the time order of breakpoint rows ``T`` (ties: by breakpoint index,
-        then drive), each with intervals of about ``interval_s`` and at least one (or
-        ``at_least[p]``)."""
+        """Phases in the time order of breakpoint rows ``T`` (ties: by drive,
+        then breakpoint index, so that a drive's tied breakpoints stay adjacent), each with
+        intervals of about ``interval_s`` and at least one (or ``at_least[p]``)."""
         K = T.shape[0]
         if order is None:
             order = sorted(((k, j) for k in range(K) for j in range(4)),
-                           key=lambda kj: (T[kj[0], kj[1]], kj[1], kj[0]))
+                           key=lambda kj: (T[kj[0], kj[1]], kj[0], kj[1]))
         b = [0.0, *[T[k, j] for k, j in order], Ts, t_end]
         n = [max(1, int(math.ceil((b[p + 1] - b[p]) / interval_s - 1e-6)))
              for p in range(len(b) - 1)]
@@ -134,6 +134,7 @@ class CaseBlock:
     signals: Signals = None     # at collocation and extra points
     collocation_signals: Signals = None  # at the collocation points alone
     z_index: slice = None       # where Z sits in the NLP's variables
+    residual: object = None     # MX, the collocation equations' residuals
     limits: list = field(default_factory=list)
 
 
@@ -146,8 +147,13 @@ class StartNLP:
     """
 
     def __init__(self, lp, cases: list[CompiledModel], mesh: PhaseMesh, reference: Schedule,
-                 options):
+                 options, peak_rows: list[np.ndarray] | None = None):
+        """``peak_rows``: per case, a boolean mask (elements x points, collocation points
+        then extra points) of the instants where a peak term's epigraph rows are imposed;
+        default all (see :meth:`peak_rows_of`)."""
         import casadi as ca
+
+        self.peak_rows = peak_rows
 
         self.ca = ca
         self.lp, self.pb, self.opt = lp, lp.problem, options
@@ -171,7 +177,7 @@ class StartNLP:
         self._n_g = 0
         # decisions: the breakpoints, drive-major
         self.T_sym = self._variable("breakpoints", 4 * self.K, breakpoint_rows(reference).ravel(),
-                                    0.0, self.Ts)
+                                    -np.inf, np.inf)
         self.T = [self.T_sym[4 * k:4 * k + 4] for k in range(self.K)]
         self._breakpoint_constraints()
         self.cases = [self._case(c) for c in cases]
@@ -292,30 +298,50 @@ class StartNLP:
 
     # ------------------------------------------------------------------ set-up
     def _breakpoint_constraints(self):
+        """The breakpoints' bounds as one chain through the mesh's order, so that no row is
+        implied by others (tied breakpoints would otherwise make the active rows linearly
+        dependent, and IPOPT regularise every step): 0 <= the first, each boundary at
+        least the one before (a drive's own ramp and S-curve at least their minimum
+        durations where its breakpoints are adjacent), the last <= Ts; a drive's own
+        minimum durations as rows where other breakpoints lie between; T0 <= max_T0; with
+        no creep speed T1 = T2 = T0."""
         d = self.pb.decision
         Ts = self.Ts
         max_T0 = d.max_T0_s if d.max_T0_s is not None else 0.5 * Ts
         creep = self.vc > 0
-        lo_f = d.min_duration_s if d.min_duration_s is not None else -np.inf
-        for T in self.T:
-            self._constrain("breakpoint order", T[0], 0.0, max_T0)
-            if creep:
-                self._constrain("breakpoint order", T[1] - T[0], d.min_ramp_s, np.inf)
-                self._constrain("breakpoint order", T[2] - T[1], 0.0, np.inf)
-            else:  # no creep speed: the ramp and creep phases do not exist
-                self._constrain("breakpoint order", self.ca.vertcat(T[1] - T[0], T[2] - T[1]),
-                                0.0, 0.0)
-            self._constrain("breakpoint order", T[3] - T[2], d.min_s_curve_s, np.inf)
-            self._constrain("breakpoint order", T[3], lo_f, Ts)
-        # the mesh's phases keep their order (rows between breakpoints of different
-        # drives; a drive's own order is above)
+        own_min = {(0, 1): d.min_ramp_s if creep else 0.0, (1, 2): 0.0,
+                   (2, 3): d.min_s_curve_s}
+        order = self.mesh.order
+        first = self.T[order[0][0]][order[0][1]]
+        last = self.T[order[-1][0]][order[-1][1]]
+        self._constrain("breakpoint order", first, 0.0, np.inf)
         self.order_rows = []
-        for (ka, ja), (kb, jb) in zip(self.mesh.order, self.mesh.order[1:]):
-            if ka != kb:
-                self.order_rows.append(self._n_g)
-                self._constrain("phase order", self.T[kb][jb] - self.T[ka][ja], 0.0, np.inf)
-            else:
+        adjacent = set()
+        for (ka, ja), (kb, jb) in zip(order, order[1:]):
+            gap = self.T[kb][jb] - self.T[ka][ja]
+            if ka == kb and jb == ja + 1:
+                adjacent.add((ka, ja))
+                lo = own_min[(ja, jb)]
+                hi = 0.0 if (not creep and jb < 3) else np.inf
                 self.order_rows.append(None)
+                self._constrain("breakpoint order", gap, lo, hi)
+            else:
+                self.order_rows.append(self._n_g)
+                self._constrain("phase order", gap, 0.0, np.inf)
+        self._constrain("breakpoint order", last, -np.inf, Ts)
+        lo_f = d.min_duration_s if d.min_duration_s is not None else -np.inf
+        for k, T in enumerate(self.T):
+            for j in range(3):
+                if (k, j) in adjacent:
+                    continue
+                lo = own_min[(j, j + 1)]
+                if not creep and j < 2:
+                    self._constrain("breakpoint order", T[j + 1] - T[j], 0.0, 0.0)
+                elif lo > 0:  # a zero minimum is implied by the chain between them
+                    self._constrain("breakpoint order", T[j + 1] - T[j], lo, np.inf)
+            self._constrain("breakpoint order", T[0], -np.inf, max_T0)
+            if d.min_duration_s is not None:
+                self._constrain("breakpoint order", T[3], lo_f, np.inf)
         # equal displacement at Ts (eq 6.26): linear in the breakpoints
         dist = [profiles.start_distance_m(T[0], T[1], T[2], T[3], Ts, self.vc, self.v)
                 for T in self.T]
@@ -407,6 +433,7 @@ class StartNLP:
         h_row = self._interval_lengths_at_points()
         resid = deriv - (F[list(case.free), :] / ca.repmat(S, 1, n)) * ca.repmat(h_row, nf, 1)
         self._constrain("dynamics", resid, 0.0, 0.0)
+        case.residual = ca.vec(resid)
 
         tension, traction, xc = case.compiled.out_held.map(n, "serial")(Y, v_ref, a_ref)
         # the extra points: the interval polynomials evaluated inside, no new variables
@@ -439,6 +466,8 @@ class StartNLP:
         terms = {t.name for t in objective_terms(self.lp)}
         for case in self.cases:
             for pl in path_limits(self.lp, case.compiled.mesh):
+                if not pl.imposed:
+                    continue
                 if pl.name == "max_tension" and "peak_tension" in terms:
                     continue  # the peak variable carries the rating: tension <= peak <= rating
                 margin = pl.margin(case.signals)
@@ -465,9 +494,12 @@ class StartNLP:
                 bound = self.lp.max_tension_N / self.Tr if term.name == "peak_tension" else np.inf
                 top = self._variable(term.name, 1, 1.0, -np.inf, bound)
                 self.peaks[term.name] = top
-                for case in self.cases:
-                    s = term.signal(case.signals, case.compiled.mesh.loading)
-                    self._constrain(f"{term.name} (objective)", top - s, 0.0, np.inf)
+                for i, case in enumerate(self.cases):
+                    s = top - term.signal(case.signals, case.compiled.mesh.loading)
+                    if self.peak_rows is not None and term.name == "peak_tension":
+                        keep = np.nonzero(self.peak_rows[i].ravel(order="F"))[0]
+                        s = ca.vec(s)[list(keep)]
+                    self._constrain(f"{term.name} (objective)", s, 0.0, np.inf)
                 f = f + term.weight * top
                 continue
             total, count = 0, 0
@@ -512,6 +544,32 @@ class StartNLP:
                 w0[sl] = float(T[:, 3 if self.pb.decision.min_duration_s else 0].max() / self.Ts)
         return w0
 
+    def project(self, w0: np.ndarray, iterations: int = 5, tol: float = 1e-8) -> np.ndarray:
+        """``w0`` with each case's states moved onto the collocation equations at its
+        breakpoints (Newton's method on the square system of the equations alone, with a
+        sparse direct solve): forward runs interpolated onto the points leave residuals
+        where they resolve waves the polynomials cannot, and an NLP started from them
+        would first spend its iterations undoing those."""
+        import scipy.sparse.linalg as spla
+
+        ca = self.ca
+        w = np.asarray(w0, float).copy()
+        for case in self.cases:
+            others = [s for s in self._w if s is not case.Z]
+            fun = ca.Function("residual", [case.Z, *others],
+                              [case.residual, ca.jacobian(case.residual, case.Z)]).expand()
+            rest = [w[sl] for name, sl in self._wname if name != self._name_of(case)]
+            for _ in range(iterations):
+                r, J = fun(w[case.z_index], *rest)
+                r = np.asarray(r).ravel()
+                if np.max(np.abs(r), initial=0.0) < tol:
+                    break
+                w[case.z_index] -= spla.spsolve(J.sparse().tocsc(), r)
+        return w
+
+    def _name_of(self, case: CaseBlock) -> str:
+        return f"states ({case.compiled.mesh.loading})"
+
     def _slice(self, name: str) -> slice:
         for n, sl in self._wname:
             if n == name:
@@ -546,6 +604,20 @@ class StartNLP:
                 outs += [case.collocation_signals.tension_N, case.collocation_signals.traction_N]
             self._eval = ca.Function("evaluate", [ca.vertcat(*self._w)], outs)
         return self._eval
+
+    def all_point_times(self, T) -> np.ndarray:
+        """Times of the collocation points, then the extra points, for breakpoints ``T``."""
+        return np.concatenate([self.point_times(T), self.point_times(T, extra=True)])
+
+    def tensions_at_points(self, w) -> list[np.ndarray]:
+        """Per case, the element tensions at the collocation and extra points at ``w``, N."""
+        if getattr(self, "_tension_eval", None) is None:
+            ca = self.ca
+            self._tension_eval = ca.Function("tensions", [ca.vertcat(*self._w)],
+                                             [c.signals.tension_N for c in self.cases])
+        out = self._tension_eval(w)
+        out = out if isinstance(out, (list, tuple)) else [out]
+        return [np.asarray(o) for o in out]
 
     def objective_value(self, w) -> float:
         """The objective at the NLP variables ``w``."""

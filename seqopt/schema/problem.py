@@ -131,8 +131,9 @@ class SolverOptions(Strict):
     interval_s: Annotated[float, Field(gt=0.01, le=10.0)] = 1.0
     degree: Annotated[int, Field(ge=1, le=9)] = 3
     limit_points: Annotated[int, Field(ge=0, le=10)] = 1
+    peak_rows_fraction: Annotated[float, Field(ge=0, lt=1)] = 0.7
     coarse_elements: Annotated[int, Field(ge=4, le=20000)] = 40
-    max_rounds: Annotated[int, Field(ge=1, le=20)] = 4
+    max_rounds: Annotated[int, Field(ge=1, le=20)] = 2
     max_iter: Annotated[int, Field(ge=1, le=100000)] = 500
     tol: Annotated[float, Field(gt=0, le=1.0)] = 1e-6
     acceptable_tol: Annotated[float, Field(gt=0, le=1.0)] = 1e-4
