@@ -1,8 +1,8 @@
 """Forward simulation of the FEM belt model: starts, stops, emergency stops, aborted starts.
 
-The integrator is CasADi's CVODES (implicit BDF with a sparse direct linear solver and
-the exact sparse Jacobian of the model's right-hand side); no time stepping is written
-here. Integration is split at the instants where the model's equations switch (a power
+The integrator is CasADi's CVODES (implicit Adams-Moulton with Newton iterations on the
+exact sparse Jacobian of the model's right-hand side and a sparse direct linear solver);
+no time stepping is written here. Integration is split at the instants where the model's equations switch (a power
 failure, the start of a stop), so the integrator never steps across a discontinuity it
 cannot see.
 """
@@ -24,26 +24,12 @@ EVENTS = ("start", "stop", "estop", "abort")
 
 
 def parameter_vector(dyn: BeltDynamics, schedule: Schedule, t_stop_s: float = NEVER_S,
-                     t_power_fail_s: float = NEVER_S,
-                     acceleration_table_m_s2: np.ndarray | None = None) -> np.ndarray:
-    """The model's parameter vector ``p`` for a schedule (layout: see model.dynamics).
-
-    With ``acceleration_table_m_s2`` (drives x intervals) the drives follow that table
-    alone: their breakpoint profiles are set never to start."""
+                     t_power_fail_s: float = NEVER_S) -> np.ndarray:
+    """The model's parameter vector ``p`` for a schedule (layout: see model.dynamics)."""
     p = []
     for d in schedule.drives:
-        if acceleration_table_m_s2 is None:
-            p += [d.T0_s, d.T1_s, d.T2_s, d.Tf_s, d.Ts_s, d.creep_speed_m_s, d.speed_m_s,
-                  t_stop_s]
-        else:
-            p += [NEVER_S] * 4 + [d.Ts_s, 0.0, d.speed_m_s, t_stop_s]
+        p += [d.T0_s, d.T1_s, d.T2_s, d.Tf_s, d.Ts_s, d.creep_speed_m_s, d.speed_m_s, t_stop_s]
     p.append(t_power_fail_s)
-    if acceleration_table_m_s2 is not None:
-        table = np.asarray(acceleration_table_m_s2, float)
-        if table.shape != (dyn.n_drives, dyn.table_intervals):
-            raise ValueError(f"acceleration table of shape {table.shape}; the model was "
-                             f"built for ({dyn.n_drives}, {dyn.table_intervals})")
-        p += table.ravel().tolist()
     assert len(p) == dyn.n_params
     return np.asarray(p, float)
 
@@ -81,13 +67,12 @@ class CompiledModel:
 
 
 def compile_model(model: ConveyorModel, loading: str = "empty", elements: int | None = None,
-                  shapes: tuple[str, ...] | None = None, anti_rollback: bool = True,
-                  table: tuple[int, float] | None = None) -> CompiledModel:
-    """Discretise and build the CasADi functions of ``model`` for a loading case
-    (``table``: intervals and interval length of a free-form acceleration table)."""
+                  shapes: tuple[str, ...] | None = None,
+                  anti_rollback: bool = True) -> CompiledModel:
+    """Discretise and build the CasADi functions of ``model`` for a loading case."""
     t0 = time.perf_counter()
     mesh = build_mesh(model, loading, elements)
-    dyn = build_dynamics(mesh, shapes, anti_rollback=anti_rollback, table=table)
+    dyn = build_dynamics(mesh, shapes, anti_rollback=anti_rollback)
     ode, out, ode_held, out_held, symbols = dyn.functions()
     return CompiledModel(mesh=mesh, dyn=dyn, ode=ode, out=out, ode_held=ode_held,
                          out_held=out_held, symbols=symbols,
@@ -285,13 +270,8 @@ def integrate(compiled: CompiledModel, p: np.ndarray, t_end_s: float, sample_dt_
 def simulate(model: ConveyorModel, schedule: Schedule, loading: str = "empty",
              event: str = "start", at_s: float | None = None, elements: int | None = None,
              settle_s: float = 5.0, sample_dt_s: float = 0.02, rtol: float = 1e-6,
-             atol: float = 1e-6, compiled: CompiledModel | None = None,
-             acceleration_table_m_s2: np.ndarray | None = None) -> SimulationResult:
-    """Simulate ``schedule`` on ``model`` from rest for one loading case and event.
-
-    ``acceleration_table_m_s2`` (drives x intervals, on the grid ``compiled`` was built
-    with): a free-form start instead of the schedule's breakpoints, which then give only
-    the start's duration and the drives' names."""
+             atol: float = 1e-6, compiled: CompiledModel | None = None) -> SimulationResult:
+    """Simulate ``schedule`` on ``model`` from rest for one loading case and event."""
     t_wall = time.perf_counter()
     schedule = schedule.for_model(model)
     if settle_s < 0:
@@ -301,15 +281,8 @@ def simulate(model: ConveyorModel, schedule: Schedule, loading: str = "empty",
                                  shapes=tuple(d.shape for d in schedule.drives))
     dyn = compiled.dyn
     t_end, t_stop, t_fail, start_end = _event_times(schedule, event, at_s, settle_s)
-    p = parameter_vector(dyn, schedule, t_stop, NEVER_S if t_fail is None else t_fail,
-                         acceleration_table_m_s2)
-    if acceleration_table_m_s2 is None:
-        cuts = switch_times_s(schedule, t_stop, t_fail)
-    else:
-        if event != "start":
-            raise InputError("", "event", "a free-form start runs as a start only")
-        # the table's acceleration jumps at every interval boundary
-        cuts = [i * dyn.table_interval_s for i in range(1, dyn.table_intervals)]
+    p = parameter_vector(dyn, schedule, t_stop, NEVER_S if t_fail is None else t_fail)
+    cuts = switch_times_s(schedule, t_stop, t_fail)
     t, X, integration_time = integrate(compiled, p, t_end, sample_dt_s, cuts, rtol, atol)
     n_t = len(t)
     out = compiled.out.map(n_t)

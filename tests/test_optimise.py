@@ -137,9 +137,16 @@ def test_infeasible_limits_are_refused_before_solving(tmp_path):
 
 
 def conflicting_problem(tmp_path):
-    """The smoke problem with drives that may pull almost nothing."""
-    return _problem_with(tmp_path, "takeup_margin_m = 0.5",
-                         "takeup_margin_m = 0.5\ntraction_utilisation = 0.02", "conflict.toml")
+    """The smoke problem with drives that may pull almost nothing, and an iteration budget
+    that ends IPOPT's hopeless search in seconds."""
+    text = SMOKE.read_text().replace("takeup_margin_m = 0.5",
+                                     "takeup_margin_m = 0.5\ntraction_utilisation = 0.02")
+    text = text.replace("[decision]", "[solver]\nmax_iter = 40\n\n[decision]")
+    text = text.replace('model = "smoke_pouch_2drive.toml"',
+                        f'model = "{(DATA / "smoke_pouch_2drive.toml").as_posix()}"')
+    p = tmp_path / "conflict.toml"
+    p.write_text(text)
+    return p
 
 
 def test_conflicting_limits_make_ipopt_say_which(tmp_path):
@@ -148,7 +155,7 @@ def test_conflicting_limits_make_ipopt_say_which(tmp_path):
     p = conflicting_problem(tmp_path)
     lp = load_problem(p)
     with pytest.raises(ComputationError) as info:
-        optimise(lp, options=lp.problem.solver.model_copy(update={"max_iter": 150}))
+        optimise(lp)
     assert "traction limit" in str(info.value)
 
 

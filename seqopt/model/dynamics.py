@@ -32,10 +32,7 @@ power; its traction is computed afterwards from the node balance (section 4.2.6)
 
 Parameters ``p`` (one vector, so a schedule can be changed without rebuilding): per
 drive in running order ``T0, T1, T2, Tf, Ts, v_creep, v_run, t_stop``, then
-``t_power_fail`` for all drives; then, if the model was built with an acceleration table
-of ``table_intervals`` intervals of ``table_interval_s`` (the optimiser's free-form
-profiles), one acceleration per drive and interval (drive-major), added to the
-breakpoint profile's.
+``t_power_fail`` for all drives.
 """
 
 from __future__ import annotations
@@ -102,9 +99,6 @@ class BeltDynamics:
     ramp_speed_m_s: float = 0.1
     ramp_exponent: float = 20.0
     anti_rollback_N_s_per_m: float = 0.0
-    # free-form profiles: piecewise-constant drive accelerations on a uniform grid
-    table_intervals: int = 0
-    table_interval_s: float = 0.5
 
     # ------------------------------------------------------------------ layout
     @property
@@ -125,7 +119,7 @@ class BeltDynamics:
 
     @property
     def n_params(self) -> int:
-        return (PARAMS_PER_DRIVE + self.table_intervals) * self.n_drives + 1
+        return PARAMS_PER_DRIVE * self.n_drives + 1
 
     def slices(self) -> dict[str, slice]:
         n, k = self.n_nodes, self.n_pouch
@@ -161,29 +155,8 @@ class BeltDynamics:
         a_start = profiles.start_acceleration_m_s2(t, T0, T1, T2, Tf, vc, vr, shape)
         v_stop = profiles.stop_speed_m_s(t, t_stop, Ts, T0, T1, T2, Tf, vc, vr, shape)
         a_stop = profiles.stop_acceleration_m_s2(t, t_stop, Ts, T0, T1, T2, Tf, vc, vr, shape)
-        if self.table_intervals:
-            v_tab, a_tab = self._table_reference(t, p, k)
-            v_start, a_start = v_start + v_tab, a_start + a_tab
         before = t < t_stop
         return m.if_else(before, v_start, v_stop), m.if_else(before, a_start, a_stop)
-
-    def _table_reference(self, t, p, k):
-        """Speed (m/s) and acceleration (m/s^2) of drive k's acceleration table at t: the
-        free-form profile a(t) = a_i on (i h, (i + 1) h], v(t) = sum_i a_i clip(t - i h,
-        0, h) (the optimiser's alternative to the breakpoint profile of Fig. 6.21, physics
-        notes section 7).
-
-        Intervals are closed on the right because Radau collocation puts a point at each
-        interval's end, where the interval's own acceleration must hold."""
-        h = self.table_interval_s
-        base = PARAMS_PER_DRIVE * self.n_drives + 1 + k * self.table_intervals
-        v = a = 0.0
-        for i in range(self.table_intervals):
-            a_i = p[base + i]
-            v = v + a_i * m.fmin(m.fmax(t - i * h, 0.0), h)
-            after = 1.0 if i == 0 else m.if_else(t > i * h, 1.0, 0.0)
-            a = a + a_i * after * m.if_else(t <= (i + 1) * h, 1.0, 0.0)
-        return v, a
 
     def drag_N(self, v, other_N, irr_N):
         """Drag: the velocity ramp (eq 4.61) on all drag, eq 4.63's speed form on IRR, N.
@@ -388,12 +361,8 @@ class BeltDynamics:
 
 
 def build_dynamics(mesh: Mesh, shapes: tuple[str, ...] | None = None,
-                   anti_rollback: bool = True,
-                   table: tuple[int, float] | None = None) -> BeltDynamics:
-    """Assemble the FEM coefficients of ``mesh`` (section 4.2, eqs 4.31-4.60, 6.5-6.23).
-
-    ``table``: (intervals, interval length in s) of a free-form acceleration table in the
-    parameters (see the module docstring); none by default."""
+                   anti_rollback: bool = True) -> BeltDynamics:
+    """Assemble the FEM coefficients of ``mesh`` (section 4.2, eqs 4.31-4.60, 6.5-6.23)."""
     from seqopt.model import contact
     from seqopt.statics import node_gravity_N, rest_tensions_N
 
@@ -471,8 +440,6 @@ def build_dynamics(mesh: Mesh, shapes: tuple[str, ...] | None = None,
         # the thesis holds inclined belts with an anti-rollback (section 5.3.1)
         anti_rollback_N_s_per_m=(1.0e3 * float(mass.sum()) if anti_rollback else 0.0),
     )
-    if table is not None:
-        dyn.update(table_intervals=int(table[0]), table_interval_s=float(table[1]))
     if model.kind == "pouch":
         dyn.update(_pouch_stations(mesh, order, rest, K0, K1, C1))
     return BeltDynamics(**dyn)
