@@ -36,7 +36,8 @@ import numpy as np
 from seqopt.errors import ComputationError, InputError
 from seqopt.limits import check_limits, drive_distance_spread
 from seqopt.optimise.objective import objective_of_runs
-from seqopt.optimise.transcription import PhaseMesh, StartNLP, breakpoint_rows
+from seqopt.optimise.transcription import (PhaseMesh, StartNLP, breakpoint_rows,
+                                           point_layout, radau_matrices)
 from seqopt.schema.problem import LoadedProblem, SolverOptions
 from seqopt.schema.schedule import Schedule
 from seqopt.simulate import SimulationResult, compile_model, simulate
@@ -221,7 +222,7 @@ class _Solved:
     solve_time_s: float
 
 
-def peak_rows(lp, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOptions,
+def peak_rows(lp, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOptions,
               also: list[np.ndarray] | None = None) -> list[np.ndarray] | None:
     """Per case, where the peak tension's epigraph rows are imposed: the elements and points
     whose tension in the forward ``runs`` of ``schedule`` reaches ``peak_rows_fraction`` of
@@ -231,15 +232,8 @@ def peak_rows(lp, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs, opt
     peak."""
     if opt.peak_rows_fraction <= 0 or lp.problem.objective.peak_tension <= 0:
         return None
-    probe = StartNLP.__new__(StartNLP)  # the mesh's point times need only the layout
-    probe.opt, probe.mesh, probe.degree = opt, mesh, opt.degree
-    probe.tau, _ = __import__("seqopt.optimise.transcription", fromlist=["radau_matrices"]
-                              ).radau_matrices(opt.degree)
-    probe._layout_points()
-    import casadi  # noqa: F401  (point_times builds rows with it for symbols only)
-    probe.ca = casadi
-    T = breakpoint_rows(schedule)
-    t = np.concatenate([probe.point_times(T), probe.point_times(T, extra=True)])
+    tau, _ = radau_matrices(opt.degree)
+    t = point_layout(mesh, tau, opt.limit_points).times(mesh, breakpoint_rows(schedule))
     tens = [np.vstack([np.interp(t, r.t_s, r.element_tension_N[:, e])
                        for e in range(r.element_tension_N.shape[1])]) for r in runs]
     top = max(float(x.max()) for x in tens)
@@ -391,16 +385,12 @@ def _refine_in_time(nlp: StartNLP, w: np.ndarray, mesh: PhaseMesh, order, runs_n
             fwd = np.interp(t_col, run.t_s, run.drive_traction_N[:, k])
             dev = np.maximum(dev, np.abs(fwd - colloc["traction_N"][k]))
         times.append(float(t_col[int(np.argmax(dev))]))
-    refined = set()
-    for t in times:
-        p = int(np.clip(np.searchsorted(B, t, side="right") - 1, 0, new.n_phases - 1))
-        refined.add(p)
-    old_n = {}
-    for p, n_p in enumerate(mesh.intervals):
-        old_n[p] = n_p
+    refined = {int(np.clip(np.searchsorted(B, t, side="right") - 1, 0, new.n_phases - 1))
+               for t in times}
     intervals = list(new.intervals)
     for p in refined:
-        intervals[p] = 2 * max(intervals[p], old_n.get(p, 1))
+        # phase p of the new mesh is phase p of the old one where the order is unchanged
+        intervals[p] = 2 * max(intervals[p], mesh.intervals[p])
     new.intervals = intervals
     return new, f"time: phases {sorted(refined)} refined"
 
@@ -450,7 +440,7 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
     best = None   # the best verified (objective, schedule, verification, results) so far
     for r in range(opt.max_rounds):
         stage = f"round {r + 1} ({n_nlp} elements)"
-        rows = peak_rows(lp, nlp_c, mesh, sched, runs, opt, also=extra_rows)
+        rows = peak_rows(lp, mesh, sched, runs, opt, also=extra_rows)
         try:
             solved = solve_nlp(lp, nlp_c, mesh, sched, runs, opt, warm=r > 0, stage=stage,
                                progress=progress, rows=rows)

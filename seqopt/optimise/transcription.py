@@ -26,7 +26,7 @@ tension; limits by their sizes; the objective's peak in units of the reference t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -101,11 +101,10 @@ class PhaseMesh:
 
     @staticmethod
     def from_breakpoints(T: np.ndarray, Ts: float, t_end: float, interval_s: float,
-                         order: list[tuple[int, int]] | None = None,
-                         at_least: list[int] | None = None) -> "PhaseMesh":
+                         order: list[tuple[int, int]] | None = None) -> "PhaseMesh":
         """Phases in the time order of breakpoint rows ``T`` (ties: by drive,
         then breakpoint index, so that a drive's tied breakpoints stay adjacent), each with
-        intervals of about ``interval_s`` and at least one (or ``at_least[p]``)."""
+        intervals of about ``interval_s`` and at least one."""
         K = T.shape[0]
         if order is None:
             order = sorted(((k, j) for k in range(K) for j in range(4)),
@@ -113,9 +112,50 @@ class PhaseMesh:
         b = [0.0, *[T[k, j] for k, j in order], Ts, t_end]
         n = [max(1, int(math.ceil((b[p + 1] - b[p]) / interval_s - 1e-6)))
              for p in range(len(b) - 1)]
-        if at_least is not None:
-            n = [max(a, c) for a, c in zip(n, at_least)]
         return PhaseMesh(order=list(order), intervals=n, Ts=Ts, t_end=t_end)
+
+
+@dataclass
+class PointLayout:
+    """Where the points lie on a :class:`PhaseMesh`: per collocation point (and per extra
+    limit point) its phase and its fraction of the phase, so that its time is
+    B[p] + fraction (B[p+1] - B[p]); per interval its phase; per extra point its interval
+    and place in it."""
+
+    col_phase: np.ndarray
+    col_frac: np.ndarray
+    ext_phase: np.ndarray
+    ext_frac: np.ndarray
+    interval_phase: list[int]
+    extra_interval: list[tuple[int, float]]
+
+    def times(self, mesh: PhaseMesh, T: np.ndarray) -> np.ndarray:
+        """Times of the collocation points, then of the extra points, at breakpoints T, s."""
+        B = np.array(mesh.boundaries(T), float)
+        phase = np.concatenate([self.col_phase, self.ext_phase])
+        frac = np.concatenate([self.col_frac, self.ext_frac])
+        return B[phase] + frac * (B[phase + 1] - B[phase])
+
+
+def point_layout(mesh: PhaseMesh, tau: np.ndarray, limit_points: int) -> PointLayout:
+    """The points of ``mesh`` for Radau points ``tau`` (with 0) and ``limit_points`` extra
+    points inside each interval, plus one at the start of each phase (where a drive's
+    acceleration jumps)."""
+    col_phase, col_frac, ext_phase, ext_frac = [], [], [], []
+    interval_phase, extra_interval = [], []
+    interior = [(q + 0.5) / limit_points for q in range(limit_points)]
+    for p, n_p in enumerate(mesh.intervals):
+        for i in range(n_p):
+            interval_phase.append(p)
+            for j in range(1, len(tau)):
+                col_phase.append(p)
+                col_frac.append((i + tau[j]) / n_p)
+            for t in ([0.0] if i == 0 else []) + interior:
+                ext_phase.append(p)
+                ext_frac.append((i + t) / n_p)
+                extra_interval.append((len(interval_phase) - 1, t))
+    return PointLayout(np.array(col_phase, int), np.array(col_frac), np.array(ext_phase, int),
+                       np.array(ext_frac), interval_phase, extra_interval)
 
 
 @dataclass
@@ -135,7 +175,6 @@ class CaseBlock:
     collocation_signals: Signals = None  # at the collocation points alone
     z_index: slice = None       # where Z sits in the NLP's variables
     residual: object = None     # MX, the collocation equations' residuals
-    limits: list = field(default_factory=list)
 
 
 class StartNLP:
@@ -171,7 +210,7 @@ class StartNLP:
         self.segments = mesh.segments(self.K)
         self._layout_points()
         self._w, self._w0, self._lbw, self._ubw, self._wname = [], [], [], [], []
-        self._g, self._lbg, self._ubg, self._gname = [], [], [], []
+        self._g, self._lbg, self._ubg = [], [], []
         self.groups: dict[str, list[tuple[int, int]]] = {}
         self._n_w = 0
         self._n_g = 0
@@ -220,29 +259,13 @@ class StartNLP:
 
     # ------------------------------------------------------------------ the mesh
     def _layout_points(self):
-        """Per point: its phase, and its place in the phase (a numeric fraction, so that its
-        time is B[p] + c (B[p+1] - B[p])); the same for the extra limit points."""
-        d, msh = self.degree, self.mesh
-        col_phase, col_frac, ext_phase, ext_frac = [], [], [], []
-        self.interval_phase, self.extra_interval = [], []
-        interior = [(q + 0.5) / self.opt.limit_points for q in range(self.opt.limit_points)]
-        for p, n_p in enumerate(msh.intervals):
-            for i in range(n_p):
-                self.interval_phase.append(p)
-                for j in range(1, d + 1):
-                    col_phase.append(p)
-                    col_frac.append((i + self.tau[j]) / n_p)
-                # the phase's start (where a drive's acceleration jumps), then inside
-                extra = ([0.0] if i == 0 else []) + interior
-                for tau in extra:
-                    ext_phase.append(p)
-                    ext_frac.append((i + tau) / n_p)
-                    self.extra_interval.append((len(self.interval_phase) - 1, tau))
-        self.col_phase, self.col_frac = np.array(col_phase), np.array(col_frac)
-        self.ext_phase, self.ext_frac = np.array(ext_phase), np.array(ext_frac)
+        lay = point_layout(self.mesh, self.tau, self.opt.limit_points)
+        self.interval_phase, self.extra_interval = lay.interval_phase, lay.extra_interval
+        self.col_phase, self.col_frac = lay.col_phase, lay.col_frac
+        self.ext_phase, self.ext_frac = lay.ext_phase, lay.ext_frac
         self.n_intervals = len(self.interval_phase)
-        self.n_pts = len(col_phase)
-        self.n_ext = len(ext_phase)
+        self.n_pts = len(self.col_phase)
+        self.n_ext = len(self.ext_phase)
 
     def point_times(self, T, extra: bool = False):
         """Times of the collocation (or extra) points for breakpoint rows ``T`` (numbers:
@@ -604,10 +627,6 @@ class StartNLP:
                 outs += [case.collocation_signals.tension_N, case.collocation_signals.traction_N]
             self._eval = ca.Function("evaluate", [ca.vertcat(*self._w)], outs)
         return self._eval
-
-    def all_point_times(self, T) -> np.ndarray:
-        """Times of the collocation points, then the extra points, for breakpoints ``T``."""
-        return np.concatenate([self.point_times(T), self.point_times(T, extra=True)])
 
     def tensions_at_points(self, w) -> list[np.ndarray]:
         """Per case, the element tensions at the collocation and extra points at ``w``, N."""
