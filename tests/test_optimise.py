@@ -227,7 +227,7 @@ def test_interrupt_ends_optimise_with_130_and_writes_nothing(tmp_path):
 
 @pytest.mark.slow
 def test_default_problem_meets_the_targets_of_its_issue():
-    """The 1 km pouch problem on 200 elements, full and empty belt: converged and
+    """The 1 km pouch problem on 200 elements, on each of its loading cases: converged and
     verified, equal displacement within 0.1 %, and on every loading case: peak tension no
     higher than the concurrent start's, no drive below -5 % of its running traction, and
     the take-up's travel at most half the sequenced-breakaway start's; the strategies are
@@ -248,7 +248,7 @@ def test_default_problem_meets_the_targets_of_its_issue():
         return max(abs(metrics["takeup"]["min_travel_m"]),
                    abs(metrics["takeup"]["max_travel_m"]))
 
-    assert {r.mesh.loading for r in res.results} == {"full", "empty"}
+    assert {r.mesh.loading for r in res.results} == set(lp.problem.loading)
     for r in res.results:
         case = r.mesh.loading
         compiled = compile_model(lp.model, case, 200)
@@ -261,3 +261,16 @@ def test_default_problem_meets_the_targets_of_its_issue():
         for d in m["drives"]:
             assert d["min_traction_N"] >= -0.05 * abs(d["running_traction_N"]), d["name"]
         assert travel(m) <= 0.5 * travel(sequenced)
+
+
+def test_each_listed_shape_is_tried_and_the_best_stands(tmp_path):
+    p = _problem_with(tmp_path, "[decision]", '[decision]\nshapes = ["harrison", "linear"]')
+    res = optimise(load_problem(p))
+    assert res.verification["passed"]
+    shapes = {d.shape for d in res.schedule.drives}
+    assert len(shapes) == 1
+    (other,) = {"harrison", "linear"} - shapes
+    assert any(n.startswith(f"shape {other}:") for n in res.notes)
+    value = float(next(n for n in res.notes if n.startswith(f"shape {other}:"))
+                  .split("objective ")[1].split(",")[0])
+    assert res.objective_value <= value

@@ -395,13 +395,39 @@ def _refine_in_time(nlp: StartNLP, w: np.ndarray, mesh: PhaseMesh, order, runs_n
     return new, f"time: phases {sorted(refined)} refined"
 
 
+def _best_shape(lp, elements, opt, progress, log, t_start) -> OptimisationResult:
+    """The loop once per S-curve shape of ``decision.shapes``; the best verified optimum
+    (else the lowest objective) stands, the others are named in its notes."""
+    from copy import copy
+
+    results = []
+    for shape in lp.problem.decision.shapes:
+        one = copy(lp)
+        one.problem = lp.problem.model_copy(update={
+            "start": lp.problem.start.model_copy(update={"shape": shape}),
+            "decision": lp.problem.decision.model_copy(update={"shapes": None})})
+        log(f"S-curve shape {shape}")
+        results.append((shape, optimise(one, elements, options=opt, progress=progress,
+                                        log=log)))
+    shape, best = min(results, key=lambda sr: (not sr[1].verification["passed"],
+                                               sr[1].objective_value))
+    best.notes += [f"shape {s}: objective {r.objective_value:.5g}, verification "
+                   f"{'passed' if r.verification['passed'] else 'failed'}"
+                   for s, r in results if r is not best]
+    best.rounds = [rd for _s, r in results for rd in r.rounds]
+    best.forward_runs = sum(r.forward_runs for _s, r in results)
+    best.wall_time_s = time.perf_counter() - t_start
+    return best
+
+
 def optimise(lp: LoadedProblem, elements: int | None = None, *,
              options: SolverOptions | None = None, progress=None, log=None
              ) -> OptimisationResult:
     """Optimise the start schedule of ``lp`` (see the module docstring).
 
     ``elements``: the problem's mesh (default the problem's or the model's); ``options``:
-    the solver options (default the problem's ``[solver]``); ``progress(stage, iteration,
+    the solver options (default the problem's ``[solver]``); with ``decision.shapes`` the
+    loop runs once per S-curve shape and the best stands; ``progress(stage, iteration,
     objective, infeasibility)`` is called at every IPOPT iteration; ``log(text)`` with each
     step of the loop."""
     t_start = time.perf_counter()
@@ -409,6 +435,8 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
     opt = options or lp.problem.solver
     pb = lp.problem
     check_feasible_at_rest(lp)
+    if pb.decision.shapes:
+        return _best_shape(lp, elements, opt, progress, log, t_start)
     settle = pb.decision.settle_s
     shape = pb.start.shape
     shapes = (shape,) * len(lp.model.drives)
