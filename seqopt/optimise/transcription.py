@@ -193,6 +193,7 @@ class StartNLP:
         import casadi as ca
 
         self.peak_rows = peak_rows
+        self._eval = None
 
         self.ca = ca
         self.lp, self.pb, self.opt = lp, lp.problem, options
@@ -259,7 +260,7 @@ class StartNLP:
 
     # ------------------------------------------------------------------ the mesh
     def _layout_points(self):
-        lay = point_layout(self.mesh, self.tau, self.opt.limit_points)
+        self.layout = lay = point_layout(self.mesh, self.tau, self.opt.limit_points)
         self.interval_phase, self.extra_interval = lay.interval_phase, lay.extra_interval
         self.col_phase, self.col_frac = lay.col_phase, lay.col_frac
         self.ext_phase, self.ext_frac = lay.ext_phase, lay.ext_frac
@@ -270,12 +271,12 @@ class StartNLP:
     def point_times(self, T, extra: bool = False):
         """Times of the collocation (or extra) points for breakpoint rows ``T`` (numbers:
         an array; symbols: a 1 x n row)."""
+        if isinstance(T, np.ndarray):
+            t = self.layout.times(self.mesh, T)
+            return t[self.n_pts:] if extra else t[:self.n_pts]
         B = self.mesh.boundaries(T)
         phase, frac = ((self.ext_phase, self.ext_frac) if extra
                        else (self.col_phase, self.col_frac))
-        if isinstance(T, np.ndarray):
-            B = np.array(B, float)
-            return B[phase] + frac * (B[phase + 1] - B[phase])
         ca = self.ca
         parts = []
         for p in range(self.mesh.n_phases):
@@ -620,23 +621,21 @@ class StartNLP:
         return max(1.0, rows / 5.0)
 
     def _evaluator(self):
-        if getattr(self, "_eval", None) is None:
+        """One function of the NLP's variables: the objective, then per case the tensions
+        and tractions at the collocation points and the tensions at every point."""
+        if self._eval is None:
             ca = self.ca
             outs = [self.f]
             for case in self.cases:
-                outs += [case.collocation_signals.tension_N, case.collocation_signals.traction_N]
+                outs += [case.collocation_signals.tension_N, case.collocation_signals.traction_N,
+                         case.signals.tension_N]
             self._eval = ca.Function("evaluate", [ca.vertcat(*self._w)], outs)
         return self._eval
 
     def tensions_at_points(self, w) -> list[np.ndarray]:
         """Per case, the element tensions at the collocation and extra points at ``w``, N."""
-        if getattr(self, "_tension_eval", None) is None:
-            ca = self.ca
-            self._tension_eval = ca.Function("tensions", [ca.vertcat(*self._w)],
-                                             [c.signals.tension_N for c in self.cases])
-        out = self._tension_eval(w)
-        out = out if isinstance(out, (list, tuple)) else [out]
-        return [np.asarray(o) for o in out]
+        out = self._evaluator()(w)
+        return [np.asarray(out[3 + 3 * i]) for i in range(len(self.cases))]
 
     def objective_value(self, w) -> float:
         """The objective at the NLP variables ``w``."""
@@ -645,7 +644,7 @@ class StartNLP:
     def collocated(self, w) -> list[dict]:
         """Per case, the tensions and tractions at the collocation points at ``w``, N."""
         out = self._evaluator()(w)
-        return [{"tension_N": np.asarray(out[1 + 2 * i]), "traction_N": np.asarray(out[2 + 2 * i])}
+        return [{"tension_N": np.asarray(out[1 + 3 * i]), "traction_N": np.asarray(out[2 + 3 * i])}
                 for i in range(len(self.cases))]
 
     def collocation_peak_N(self, w) -> float:
