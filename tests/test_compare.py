@@ -138,8 +138,11 @@ def test_comparison_json_structure(report_dir):
     data = json.loads((report_dir / "comparison.json").read_text())
     assert data["problem"] == PROBLEM and data["model"].startswith("Robinson 2016 pouch")
     assert [d["travel_time_s"] for d in data["delays"]] == THESIS_DELAYS_S
-    assert [(e["strategy"], e["loading"]) for e in data["strategies"]] == [
-        ("concurrent", "full"), ("sequenced-accel", "full"), ("sequenced-breakaway", "full")]
+    # every strategy on every loading case of the problem (full and empty belt)
+    pairs = [(e["strategy"], e["loading"]) for e in data["strategies"]]
+    assert sorted(pairs) == sorted((s, c) for s in ("concurrent", "sequenced-accel",
+                                                    "sequenced-breakaway")
+                                   for c in ("full", "empty"))
     for e in data["strategies"]:
         assert {"strategy", "loading", "schedule", "belt", "sections", "drives", "takeup",
                 "violations"} <= set(e)
@@ -161,9 +164,9 @@ def test_markdown_has_the_tables(report_dir):
                     "Wave delays", "Schedules", "Broken limits"):
         assert heading in md, heading
     header = "| section | belt (m) | concurrent | sequenced-accel | sequenced-breakaway | limit |"
-    assert md.count(header) == 2
+    assert md.count(header) == 4  # max and min tables, for the full and the empty belt
     rows = [line for line in md.splitlines() if line.startswith("| D5-D1 | 0-400 |")]
-    assert len(rows) == 2  # the max and the min table
+    assert len(rows) == 4
     # sections in the thesis's order along the loop
     order = [line.split("|")[1].strip() for line in md.splitlines()
              if line.startswith("| D") and "-" in line.split("|")[1]][:5]
@@ -223,7 +226,8 @@ def test_cli_schedule_files(tmp_path):
                 "--elements", "40", "--out", str(out), "--quiet")
     assert r.returncode == 0, r.stderr
     data = json.loads((out / "comparison.json").read_text())
-    assert [e["strategy"] for e in data["strategies"]] == ["concurrent", "mine"]
+    assert [e["strategy"] for e in data["strategies"] if e["loading"] == "full"] == [
+        "concurrent", "mine"]
 
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"drives": [{"name": "D9", "T0_s": 0, "T1_s": 1, "T2_s": 2,

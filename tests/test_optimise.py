@@ -89,6 +89,60 @@ def test_no_interval_straddles_a_breakpoint():
                 assert np.all(tp >= bounds[i] - 1e-9) and np.all(tp <= bounds[i + 1] + 1e-9)
 
 
+def test_tied_breakpoints_share_one_boundary_and_one_variable():
+    """Drives started alike (the concurrent start) share each breakpoint's boundary: one
+    variable per group, no zero-length phases, no equal-displacement row between drives
+    that move alike; with ``tie_s`` 0 every breakpoint has its own."""
+    lp = load_problem(SMOKE)
+    sched = lp.reference_schedule()
+    T = breakpoint_rows(sched)
+    K = T.shape[0]
+    Ts = lp.problem.start.duration_s
+    compiled = [compile_model(lp.model, case, 8) for case in lp.problem.loading]
+    opt = lp.problem.solver
+    for tie_s, groups in ((1e-3, 4), (0.0, 4 * K)):
+        mesh = PhaseMesh.from_breakpoints(T, Ts, Ts + 2.0, opt.interval_s, tie_s=tie_s)
+        assert len(mesh.groups) == groups and mesh.n_phases == groups + 2
+        assert sorted(mesh.order) == sorted((k, j) for k in range(K) for j in range(4))
+        nlp = StartNLP(lp, compiled, mesh, sched, opt)
+        assert nlp._slice("breakpoints").stop - nlp._slice("breakpoints").start == groups
+        w0 = nlp.initial_guess(sched, [simulate(lp.model, sched, c, compiled=m, settle_s=2.0)
+                                       for c, m in zip(lp.problem.loading, compiled)])
+        assert np.allclose(nlp.breakpoints_of(w0), T)
+        rows = sum(b - a for a, b in nlp.groups.get("equal displacement", []))
+        assert rows == (0 if tie_s else K - 1)
+    # breakpoints further apart than tie_s are not tied
+    T2 = T.copy()
+    T2[1, 1] += 0.01
+    mesh = PhaseMesh.from_breakpoints(T2, Ts, Ts + 2.0, opt.interval_s, tie_s=1e-3)
+    assert len(mesh.groups) == 5
+
+
+def test_elastic_limits_make_a_broken_warm_start_feasible(tmp_path):
+    """A warm start that breaks a limit starts IPOPT feasible: each limit's slack is set
+    just above its violation there, so every limit row holds; with ``elastic_weight`` 0
+    there are no slacks."""
+    p = _problem_with(tmp_path, "min_tension_N = 20000.0", "min_tension_N = 75000.0")
+    lp = load_problem(p)
+    sched = lp.reference_schedule()
+    compiled = [compile_model(lp.model, case, 8) for case in lp.problem.loading]
+    runs = [simulate(lp.model, sched, c, compiled=m, settle_s=2.0)
+            for c, m in zip(lp.problem.loading, compiled)]
+    from seqopt.limits import check_limits
+    assert any(v.limit == "min_tension" for v in check_limits(lp, runs[0]))
+    nlp, _ = _nlp_for(lp, sched)
+    import casadi as ca
+    w0 = nlp.with_slacks(nlp.project(nlp.initial_guess(sched, runs)))
+    g = ca.Function("g", [nlp.nlp()["x"], nlp.P_sym], [nlp.nlp()["g"]])(w0, nlp.parameters())
+    viol = nlp.violations(np.asarray(g))
+    assert all(v <= 1e-9 for name, v in viol.items() if name.endswith("limit")), viol
+    assert nlp.slack_values(w0)["min_tension slack (full)"] > 0.01
+    lp.problem = lp.problem.model_copy(update={"solver": lp.problem.solver.model_copy(
+        update={"elastic_weight": 0.0})})
+    nlp, _ = _nlp_for(lp, sched)
+    assert nlp.slack_values(w0[:0]) == {}
+
+
 def test_limits_are_imposed_between_the_collocation_points():
     """Each interval has ``limit_points`` extra points for the path limits, and each phase
     its start; more extra points mean more limit rows, not more variables."""

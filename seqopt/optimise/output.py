@@ -34,7 +34,7 @@ def summary_markdown(lp: LoadedProblem, res: OptimisationResult) -> str:
     for i, r in enumerate(res.rounds, 1):
         lines.append(f"| {i} | {r.elements} | {r.phases} | {r.intervals} | {r.status} | "
                      f"{r.iterations} | {r.build_time_s:.1f} | {r.solve_time_s:.1f} | "
-                     f"{r.objective:.5g} | {'passed' if r.forward_passed else 'failed'} | "
+                     f"{r.objective:.5g} | {_checked(r.forward_passed)} | "
                      f"{r.refined or '-'} |")
     lines += ["", f"Warm start: {res.warm_start}. Total wall time {res.wall_time_s:.1f} s, "
                   f"{res.forward_runs} forward runs.", "",
@@ -80,3 +80,7 @@ def write_outputs(lp: LoadedProblem, res: OptimisationResult, out_dir, *, elemen
         written.append(write_bytes_atomic(out / name, data))
     written.append(write_bytes_atomic(out / "report.md", report.encode("utf-8")))
     return written
+
+
+def _checked(passed: bool | None) -> str:
+    return "not checked" if passed is None else ("passed" if passed else "failed")

@@ -5,19 +5,20 @@ One loop (:func:`optimise`):
 1. warm start: the problem's strategies (concurrent, sequenced-accel,
    sequenced-breakaway) are simulated and ranked by broken limits, then by the objective
    (:func:`seqopt.optimise.objective.objective_of_runs`); the best gives the first
-   mesh's phase order and the initial point;
-2. solve the NLP of :mod:`seqopt.optimise.transcription` with IPOPT;
-3. simulate the optimum forward on the problem's mesh (and on the NLP's, when that is
+   mesh's phases (its tied breakpoints share a boundary) and the initial point;
+2. with several loading cases, the first case alone is solved first and its optimum is
+   the warm start for all cases together (``SolverOptions.case_continuation``);
+3. solve the NLP of :mod:`seqopt.optimise.transcription` with IPOPT;
+4. simulate the optimum forward on the problem's mesh (and on the NLP's, when that is
    coarser) and check every limit (:func:`verify`);
-4. if the check fails, refine and re-solve from the optimum: where the NLP's own mesh
+5. if the check fails, refine and re-solve from the optimum: where the NLP's own mesh
    agrees with its forward run but the problem's mesh does not, in elements (the NLP moves
    to the problem's mesh); otherwise in time, doubling the intervals of the phases where
    the forward run breaks a limit or the collocation and the forward run disagree most.
-   Between rounds the phases are re-ordered as the optimum's breakpoints lie, and tied
-   breakpoints by the side the order constraints push them to;
-5. a verified optimum whose phase order holds tied breakpoints back (the order rows'
-   multipliers push them past each other) is re-solved in the order they push to. The
-   loop returns the best verified optimum of its rounds.
+   Between rounds the phases follow the optimum's breakpoints;
+6. with ``split_ties``, a verified optimum whose tied breakpoints pull apart (their
+   offsets' multipliers, :func:`_regrouped`) is re-solved with them split. The loop
+   returns the best verified optimum of its rounds.
 
 A solve that does not converge raises :class:`~seqopt.errors.ComputationError` naming
 IPOPT's status and the constraint group it violates most; a loop that ends with a
@@ -59,7 +60,7 @@ class Round:
     build_time_s: float
     solve_time_s: float
     objective: float
-    forward_passed: bool
+    forward_passed: bool | None   # None: not checked (a continuation stage)
     refined: str = ""     # what the next round changed
 
 
@@ -98,6 +99,7 @@ def ipopt_options(opt: SolverOptions, objective_scale: float, warm: bool) -> dic
             "acceptable_tol": opt.acceptable_tol * objective_scale, "acceptable_iter": 10,
             "print_level": 0, "sb": "yes", "linear_solver": opt.linear_solver,
             "obj_scaling_factor": float(objective_scale), "mu_strategy": opt.mu_strategy,
+            "mu_max": opt.mu_max,
             "bound_push": 1e-6, "bound_frac": 1e-6,
             "slack_bound_push": 1e-2, "slack_bound_frac": 1e-2}
     if opt.linear_solver == "mumps":
@@ -216,6 +218,7 @@ class _Solved:
     nlp: StartNLP
     w: np.ndarray
     lam_g: np.ndarray
+    lam_p: np.ndarray
     status: str
     iterations: int
     build_time_s: float
@@ -251,15 +254,15 @@ def solve_nlp(lp, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs, opt
 
     t0 = time.perf_counter()
     nlp = StartNLP(lp, list(compiled.values()), mesh, schedule, opt, peak_rows=rows)
-    w0 = nlp.project(nlp.initial_guess(schedule, runs))
+    w0 = nlp.with_slacks(nlp.project(nlp.initial_guess(schedule, runs)))
     with _Interrupt() as interrupt:
         cb = _iteration_callback(nlp, stage, progress, interrupt)
         solver = ca.nlpsol("seqopt", "ipopt", nlp.nlp(),
-                           {"expand": True, "print_time": False, "iteration_callback": cb,
+                           {"expand": opt.expand, "print_time": False, "iteration_callback": cb,
                             "ipopt": ipopt_options(opt, nlp.objective_scale(), warm)})
         build = time.perf_counter() - t0
         t1 = time.perf_counter()
-        res = solver(x0=w0, **nlp.bounds())
+        res = solver(x0=w0, p=nlp.parameters(), **nlp.bounds())
         solve_time = time.perf_counter() - t1
     stats = solver.stats()
     status = stats.get("return_status", "unknown")
@@ -270,20 +273,32 @@ def solve_nlp(lp, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs, opt
         msg = ", ".join(f"{k} {v:.3g}" for k, v in worst[:3] if v > 0) or "none violated"
         raise ComputationError(f"IPOPT did not converge ({status}, {iters} iterations, "
                                f"{stage}); most violated constraint groups (scaled): {msg}")
-    return _Solved(nlp, np.asarray(res["x"]).ravel(), np.asarray(res["lam_g"]).ravel(),
+    w = np.asarray(res["x"]).ravel()
+    given = {k: v for k, v in nlp.slack_values(w).items() if v > opt.limit_tolerance}
+    if given:
+        msg = ", ".join(f"{k.replace(' slack', '')} by {v:.3g}" for k, v in given.items())
+        raise ComputationError(f"IPOPT found no schedule that meets every limit ({stage}; "
+                               f"{status}, {iters} iterations): the limits give way at the "
+                               f"optimum, in units of their sizes: {msg}")
+    return _Solved(nlp, w, np.asarray(res["lam_g"]).ravel(),
+                   np.asarray(res["lam_p"]).ravel(),
                    status, iters, build, solve_time)
 
 
 def verify(lp: LoadedProblem, sched: Schedule, colloc_peak_N: float,
-           results: list[SimulationResult], opt: SolverOptions) -> dict:
-    """Check forward runs of an optimum (one per case) against every limit, the
-    collocation's peak tension and equal displacement."""
+           results: list[SimulationResult], opt: SolverOptions,
+           agreement: list[SimulationResult] | None = None) -> dict:
+    """Check forward runs of an optimum (one per case) against every limit and equal
+    displacement, and the collocation's peak tension against the forward runs on the
+    NLP's own element mesh (``agreement``, default ``results``): that agreement measures
+    the transcription in time, while the limits hold on the problem's mesh."""
     mismatches = []
     for r in results:
         for v in check_limits(lp, r, tolerance=opt.limit_tolerance):
             mismatches.append({"case": r.mesh.loading, **v.as_dict()})
     forward_peak = max(float(r.element_tension_N.max()) for r in results)
-    peak_err = abs(forward_peak - colloc_peak_N) / forward_peak
+    same_mesh_peak = max(float(r.element_tension_N.max()) for r in (agreement or results))
+    peak_err = abs(same_mesh_peak - colloc_peak_N) / same_mesh_peak
     if peak_err > opt.peak_agreement:
         mismatches.append({"case": "all", "limit": "peak_tension_agreement",
                            "value": peak_err, "bound": opt.peak_agreement, "unit": "-",
@@ -300,6 +315,7 @@ def verify(lp: LoadedProblem, sched: Schedule, colloc_peak_N: float,
                       "equal_displacement": opt.displacement_tolerance},
         "forward_peak_tension_N": forward_peak,
         "collocation_peak_tension_N": colloc_peak_N,
+        "forward_peak_tension_on_nlp_mesh_N": same_mesh_peak,
         "peak_tension_mismatch": peak_err,
         "equal_displacement_spread": spread,
         "elements": results[0].mesh.n_elements,
@@ -326,34 +342,48 @@ def check_feasible_at_rest(lp: LoadedProblem) -> None:
                              f"({rest.max():.0f} N, loading '{case}'): no schedule can meet it")
 
 
-def _reordered(nlp: StartNLP, w: np.ndarray, lam_g: np.ndarray, tie_s: float = 1e-3,
-               push_tol: float = 1e-4) -> list[tuple[int, int]]:
-    """The phase order of an optimum: its breakpoints sorted by time, and within a tie
-    (breakpoints of different drives closer than ``tie_s``) by the way the phase-order
-    rows push them, where they push by more than ``push_tol`` (objective per second): a
-    breakpoint the rows hold back from moving earlier goes first. Ties that no row pushes
-    keep the mesh's order, so an order that is not pushed does not change."""
+def _regrouped(nlp: StartNLP, w: np.ndarray, lam_g: np.ndarray, lam_p: np.ndarray,
+               tie_s: float, push_tol: float = 1e-4) -> list[list[tuple[int, int]]]:
+    """The phase groups of an optimum: its breakpoints in time order, and within a tie
+    (breakpoints closer than ``tie_s``) the mesh's groups kept unless the optimum pulls
+    them apart by more than ``push_tol`` (objective per second). A breakpoint's pull is
+    its sensitivity: inside a group, the multiplier of its offset from the group
+    (``lam_p``, minus the objective's rate as the breakpoint moves later); between groups,
+    the multiplier of the phase-order row that holds it back. A tie that is pulled apart
+    is split, the breakpoints that pull earlier first; one that is not keeps the mesh's
+    grouping and order, so an optimum that nothing pulls leaves the mesh as it is."""
+    groups = nlp.mesh.groups
     T = nlp.breakpoints_of(w)
     push = np.zeros_like(T)
-    for (a, b), row in zip(zip(nlp.mesh.order, nlp.mesh.order[1:]), nlp.order_rows):
+    for k in range(nlp.K):
+        for j in range(4):
+            push[k, j] = lam_p[4 * k + j]
+    for p, row in enumerate(nlp.order_rows):
         if row is None:
             continue
-        lam = lam_g[row]   # row: T_b - T_a >= 0; lam < 0 while it holds them apart
+        lam = lam_g[row]   # row: G[p+1] - G[p] >= 0; lam < 0 while it holds them apart
         if abs(lam) > push_tol:
-            push[b] += lam  # b is held back from moving earlier
-            push[a] -= lam  # a is held back from moving later
+            for kj in groups[p + 1]:
+                push[kj] += lam / len(groups[p + 1])  # held back from moving earlier
+            for kj in groups[p]:
+                push[kj] -= lam / len(groups[p])      # held back from moving later
     position = {kj: i for i, kj in enumerate(nlp.mesh.order)}
-    keys = sorted(position, key=lambda kj: (T[kj], position[kj]))
-    order, group = [], []
-    for kj in keys + [None]:
-        if kj is not None and group and T[kj] - T[group[0]] <= tie_s:
-            group.append(kj)
+    units = sorted(range(len(groups)), key=lambda g: (T[groups[g][0]], g))
+    out, cluster = [], []
+    for g in units + [None]:
+        if g is not None and cluster and T[groups[g][0]] - T[groups[cluster[0]][0]] <= tie_s:
+            cluster.append(g)
             continue
-        if group:
-            group.sort(key=lambda g: (push[g], position[g]))
-            order += _own_order_kept(group)
-        group = [kj] if kj is not None else []
-    return order
+        if cluster:
+            members = [kj for c in cluster for kj in groups[c]]
+            pulls = [push[kj] for kj in members]
+            if len(members) > 1 and max(pulls) - min(pulls) > push_tol:
+                members.sort(key=lambda kj: (push[kj], position[kj]))
+                out += [[kj] for kj in _own_order_kept(members)]
+            else:
+                out += [list(groups[c]) for c in cluster]
+        cluster = [g] if g is not None else []
+    return out
 
 
 def _own_order_kept(group):
@@ -367,14 +397,14 @@ def _own_order_kept(group):
     return out
 
 
-def _refine_in_time(nlp: StartNLP, w: np.ndarray, mesh: PhaseMesh, order, runs_nlp, opt,
+def _refine_in_time(nlp: StartNLP, w: np.ndarray, mesh: PhaseMesh, groups, runs_nlp, opt,
                     ver_nlp: dict) -> tuple[PhaseMesh, str]:
-    """The next mesh in time: phases re-ordered as ``order`` with intervals of about
+    """The next mesh in time: phases of ``groups`` with intervals of about
     ``interval_s`` at the optimum's breakpoints ``T``, and twice as many intervals (as the
     last mesh had) in the phases where the forward run on the NLP's mesh broke a limit or
     where the collocation and the forward run disagree most."""
     T = nlp.breakpoints_of(w)
-    new = PhaseMesh.from_breakpoints(T, mesh.Ts, mesh.t_end, opt.interval_s, order=order)
+    new = PhaseMesh.from_groups(groups, T, mesh.Ts, mesh.t_end, opt.interval_s)
     B = np.array(new.boundaries(T), float)
     times = [m["time_s"] for m in ver_nlp["mismatches"] if m["case"] != "all"]
     # the worst disagreement of tension and traction, per case, at the collocation points
@@ -389,10 +419,21 @@ def _refine_in_time(nlp: StartNLP, w: np.ndarray, mesh: PhaseMesh, order, runs_n
                for t in times}
     intervals = list(new.intervals)
     for p in refined:
-        # phase p of the new mesh is phase p of the old one where the order is unchanged
-        intervals[p] = 2 * max(intervals[p], mesh.intervals[p])
+        # phase p of the new mesh is phase p of the old one where the groups are unchanged
+        old = mesh.intervals[p] if new.groups == mesh.groups else 0
+        intervals[p] = 2 * max(intervals[p], old)
     new.intervals = intervals
     return new, f"time: phases {sorted(refined)} refined"
+
+
+def _round_of(solved: _Solved, elements: int, mesh: PhaseMesh, passed: bool | None) -> Round:
+    nlp = solved.nlp
+    size = nlp.size()
+    return Round(elements=elements, phases=mesh.n_phases, intervals=nlp.n_intervals,
+                 variables=size["variables"], constraints=size["constraints"],
+                 status=solved.status, iterations=solved.iterations,
+                 build_time_s=solved.build_time_s, solve_time_s=solved.solve_time_s,
+                 objective=nlp.objective_value(solved.w), forward_passed=passed)
 
 
 def _best_shape(lp, elements, opt, progress, log, t_start) -> OptimisationResult:
@@ -461,17 +502,34 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
     forward_runs += 3 * len(nlp_c)
     T = breakpoint_rows(sched)
     mesh = PhaseMesh.from_breakpoints(T, pb.start.duration_s, pb.start.duration_s + settle,
-                                      opt.interval_s)
+                                      opt.interval_s, tie_s=opt.tie_s)
     rounds: list[Round] = []
     notes: list[str] = []
     extra_rows = None
     best = None   # the best verified (objective, schedule, verification, results) so far
+    warm = False
+    if len(nlp_c) > 1 and opt.case_continuation:
+        # the first loading case alone, then every case from its optimum
+        first = next(iter(nlp_c))
+        stage = f"continuation ({first} alone, {n_nlp} elements)"
+        solved = solve_nlp(lp, {first: nlp_c[first]}, mesh, sched, runs[:1], opt, warm=False,
+                           stage=stage, progress=progress,
+                           rows=peak_rows(lp, mesh, sched, runs[:1], opt))
+        rounds.append(_round_of(solved, n_nlp, mesh, None))
+        rounds[-1].refined = "loading: every case"
+        log(f"  {stage}: {solved.status} in {solved.iterations} iterations "
+            f"({solved.build_time_s:.1f} s to build, {solved.solve_time_s:.1f} s to solve)")
+        sched = solved.nlp.schedule_of(solved.w)
+        runs = run_all(sched, nlp_c)
+        mesh = PhaseMesh.from_breakpoints(breakpoint_rows(sched), mesh.Ts, mesh.t_end,
+                                          opt.interval_s, tie_s=opt.tie_s)
+        warm = True
     for r in range(opt.max_rounds):
         stage = f"round {r + 1} ({n_nlp} elements)"
         rows = peak_rows(lp, mesh, sched, runs, opt, also=extra_rows)
         try:
-            solved = solve_nlp(lp, nlp_c, mesh, sched, runs, opt, warm=r > 0, stage=stage,
-                               progress=progress, rows=rows)
+            solved = solve_nlp(lp, nlp_c, mesh, sched, runs, opt, warm=warm or r > 0,
+                               stage=stage, progress=progress, rows=rows)
         except ComputationError as exc:
             if best is None:
                 raise
@@ -496,14 +554,9 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
             results, ver = runs, ver_nlp
         else:
             results = run_all(found, target)
-            ver = verify(lp, found, peak, results, opt)
+            ver = verify(lp, found, peak, results, opt, agreement=runs)
         value = nlp.objective_value(w)
-        rounds.append(Round(elements=n_nlp, phases=mesh.n_phases, intervals=nlp.n_intervals,
-                            variables=nlp.size()["variables"],
-                            constraints=nlp.size()["constraints"], status=solved.status,
-                            iterations=solved.iterations, build_time_s=solved.build_time_s,
-                            solve_time_s=solved.solve_time_s, objective=value,
-                            forward_passed=ver["passed"]))
+        rounds.append(_round_of(solved, n_nlp, mesh, ver["passed"]))
         log(f"  {stage}: {solved.status} in {solved.iterations} iterations "
             f"({solved.build_time_s:.1f} s to build, {solved.solve_time_s:.1f} s to solve), "
             f"objective {value:.5g}; forward check "
@@ -514,27 +567,25 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
         if r == opt.max_rounds - 1:
             break
         T = nlp.breakpoints_of(w)
-        order = _reordered(nlp, w, solved.lam_g)
+        groups = _regrouped(nlp, w, solved.lam_g, solved.lam_p, opt.tie_s)
         if extra_rows is not None:
             rounds[-1].refined = "peak rows: points that pass the peak imposed"
             sched = sched_before
             log(f"  then {rounds[-1].refined}")
             continue
         if ver["passed"]:
-            if order == mesh.order:
+            if groups == mesh.groups or not opt.split_ties:
                 break
-            # tied breakpoints the order holds back: let them pass each other
-            mesh = PhaseMesh.from_breakpoints(T, mesh.Ts, mesh.t_end, opt.interval_s,
-                                              order=order)
-            rounds[-1].refined = "order: tied breakpoints re-ordered"
+            # tied breakpoints the optimum pulls apart: let them pass each other
+            mesh = PhaseMesh.from_groups(groups, T, mesh.Ts, mesh.t_end, opt.interval_s)
+            rounds[-1].refined = "order: tied breakpoints split"
         elif ver_nlp["passed"] and nlp_c is not target:
             n_nlp, nlp_c = n_target, target
-            mesh = PhaseMesh.from_breakpoints(T, mesh.Ts, mesh.t_end, opt.interval_s,
-                                              order=order)
+            mesh = PhaseMesh.from_groups(groups, T, mesh.Ts, mesh.t_end, opt.interval_s)
             runs = results
             rounds[-1].refined = f"elements: {rounds[-1].elements} -> {n_target}"
         else:
-            mesh, what = _refine_in_time(nlp, w, mesh, order, runs, opt, ver_nlp)
+            mesh, what = _refine_in_time(nlp, w, mesh, groups, runs, opt, ver_nlp)
             rounds[-1].refined = what
         log(f"  then {rounds[-1].refined}")
     if best is not None:

@@ -7,6 +7,14 @@ Each phase has its own number of intervals and its own time scaling: its interva
 interval straddles a breakpoint, and inside a phase every drive is on one known segment
 of its profile (``physics.profiles.segment_motion``): the drives' positions, speeds and
 accelerations at the points are smooth in the breakpoints, with no switching.
+Breakpoints that the warm start ties (drives started alike) share one boundary and one
+variable, so a tie is neither a zero-length phase nor a set of dependent order rows;
+each breakpoint's offset from its boundary is a parameter fixed at zero, whose
+multiplier says which way the optimum pulls it.
+
+The limits are elastic (``SolverOptions.elastic_weight``): each limit of each case may
+give by one slack, paid for in the objective, so that a warm start that breaks a limit
+is still a feasible start for IPOPT; a solve whose slacks do not end at zero has failed.
 
 On each interval the free states are Lagrange polynomials through the interval start and
 ``degree`` Radau points; the model's right-hand side (the one of
@@ -72,18 +80,28 @@ def breakpoint_rows(schedule: Schedule) -> np.ndarray:
 
 @dataclass
 class PhaseMesh:
-    """The phases of the horizon: ``order`` lists the breakpoints (drive, index into T0..Tf)
-    in time order; phase p runs from boundary p to p + 1 of [0, *order, Ts, t_end] and
-    has ``intervals[p]`` intervals."""
+    """The phases of the horizon: ``groups`` lists the breakpoints (drive, index into T0..Tf)
+    in time order, each group the breakpoints that share one phase boundary (tied: one
+    decision variable); phase p runs from boundary p to p + 1 of [0, *groups, Ts, t_end]
+    and has ``intervals[p]`` intervals."""
 
-    order: list[tuple[int, int]]
+    groups: list[list[tuple[int, int]]]
     intervals: list[int]
     Ts: float
     t_end: float
 
     @property
+    def order(self) -> list[tuple[int, int]]:
+        """Every breakpoint, in the mesh's time order."""
+        return [kj for g in self.groups for kj in g]
+
+    @property
     def n_phases(self) -> int:
-        return len(self.order) + 2
+        return len(self.groups) + 2
+
+    def group_of(self) -> dict[tuple[int, int], int]:
+        """The group (boundary) index of each breakpoint."""
+        return {kj: g for g, members in enumerate(self.groups) for kj in members}
 
     def segments(self, n_drives: int) -> list[list[str]]:
         """Per phase, the profile segment each drive is on."""
@@ -91,28 +109,46 @@ class PhaseMesh:
         passed = [0] * n_drives
         for p in range(self.n_phases):
             out.append([profiles.PROFILE_SEGMENTS[c] for c in passed])
-            if p < len(self.order):
-                passed[self.order[p][0]] += 1
+            if p < len(self.groups):
+                for k, _j in self.groups[p]:
+                    passed[k] += 1
         return out
 
     def boundaries(self, T) -> list:
-        """Phase boundaries for breakpoint rows ``T`` (numbers or symbols)."""
-        return [0.0, *[T[k][j] for k, j in self.order], self.Ts, self.t_end]
+        """Phase boundaries for breakpoint rows ``T`` (numbers or symbols): a group's
+        boundary is its first breakpoint."""
+        return [0.0, *[T[g[0][0]][g[0][1]] for g in self.groups], self.Ts, self.t_end]
 
     @staticmethod
     def from_breakpoints(T: np.ndarray, Ts: float, t_end: float, interval_s: float,
-                         order: list[tuple[int, int]] | None = None) -> "PhaseMesh":
-        """Phases in the time order of breakpoint rows ``T`` (ties: by drive,
-        then breakpoint index, so that a drive's tied breakpoints stay adjacent), each with
-        intervals of about ``interval_s`` and at least one."""
+                         order: list[tuple[int, int]] | None = None,
+                         tie_s: float = 0.0) -> "PhaseMesh":
+        """Phases in the time order of breakpoint rows ``T`` (ties: by drive, then
+        breakpoint index, so that a drive's tied breakpoints stay adjacent), each with
+        intervals of about ``interval_s`` and at least one. Consecutive breakpoints within
+        ``tie_s`` of a group's first share its boundary; with ``tie_s`` 0 every breakpoint
+        has its own."""
         K = T.shape[0]
         if order is None:
             order = sorted(((k, j) for k in range(K) for j in range(4)),
                            key=lambda kj: (T[kj[0], kj[1]], kj[0], kj[1]))
-        b = [0.0, *[T[k, j] for k, j in order], Ts, t_end]
+        groups: list[list[tuple[int, int]]] = []
+        for kj in order:
+            if groups and tie_s > 0 and abs(T[kj] - T[groups[-1][0]]) <= tie_s:
+                groups[-1].append(kj)
+            else:
+                groups.append([kj])
+        return PhaseMesh.from_groups(groups, T, Ts, t_end, interval_s)
+
+    @staticmethod
+    def from_groups(groups: list[list[tuple[int, int]]], T: np.ndarray, Ts: float,
+                    t_end: float, interval_s: float) -> "PhaseMesh":
+        """Phases between the boundaries of ``groups`` at breakpoint rows ``T``, each with
+        intervals of about ``interval_s`` and at least one."""
+        b = [0.0, *[T[g[0]] for g in groups], Ts, t_end]
         n = [max(1, int(math.ceil((b[p + 1] - b[p]) / interval_s - 1e-6)))
              for p in range(len(b) - 1)]
-        return PhaseMesh(order=list(order), intervals=n, Ts=Ts, t_end=t_end)
+        return PhaseMesh(groups=[list(g) for g in groups], intervals=n, Ts=Ts, t_end=t_end)
 
 
 @dataclass
@@ -189,8 +225,9 @@ class StartNLP:
                  options, peak_rows: list[np.ndarray] | None = None):
         """``peak_rows``: per case, a boolean mask (elements x points, collocation points
         then extra points) of the instants where a peak term's epigraph rows are imposed;
-        default all (see :meth:`peak_rows_of`)."""
+        default all (see :func:`seqopt.optimise.solve.peak_rows`)."""
         import casadi as ca
+
 
         self.peak_rows = peak_rows
         self._eval = None
@@ -215,10 +252,18 @@ class StartNLP:
         self.groups: dict[str, list[tuple[int, int]]] = {}
         self._n_w = 0
         self._n_g = 0
-        # decisions: the breakpoints, drive-major
-        self.T_sym = self._variable("breakpoints", 4 * self.K, breakpoint_rows(reference).ravel(),
-                                    -np.inf, np.inf)
-        self.T = [self.T_sym[4 * k:4 * k + 4] for k in range(self.K)]
+        # decisions: one per phase boundary (a group of tied breakpoints shares one);
+        # each breakpoint is its group's plus an offset, a parameter fixed at zero whose
+        # multiplier says which way the breakpoint pulls from its group
+        self.group_of = mesh.group_of()
+        rows0 = breakpoint_rows(reference)
+        g0 = [float(np.mean([rows0[kj] for kj in g])) for g in mesh.groups]
+        self.T_sym = self._variable("breakpoints", len(mesh.groups), g0, -np.inf, np.inf)
+        self.P_sym = ca.MX.sym("tie offsets", 4 * self.K)
+        self.T = [[self.T_sym[self.group_of[(k, j)]] + self.P_sym[4 * k + j] for j in range(4)]
+                  for k in range(self.K)]
+        # the phase boundaries: the groups' variables alone
+        self.TB = [[self.T_sym[self.group_of[(k, j)]] for j in range(4)] for k in range(self.K)]
         self._breakpoint_constraints()
         self.cases = [self._case(c) for c in cases]
         for c in self.cases:
@@ -335,28 +380,35 @@ class StartNLP:
         creep = self.vc > 0
         own_min = {(0, 1): d.min_ramp_s if creep else 0.0, (1, 2): 0.0,
                    (2, 3): d.min_s_curve_s}
-        order = self.mesh.order
-        first = self.T[order[0][0]][order[0][1]]
-        last = self.T[order[-1][0]][order[-1][1]]
-        self._constrain("breakpoint order", first, 0.0, np.inf)
+        groups = self.mesh.groups
+        G = [self.T_sym[p] for p in range(len(groups))]
+        own_pairs = [((k, j), (k, j + 1)) for k in range(self.K) for j in range(3)]
+        gof = self.group_of
+        for (a, b) in own_pairs:
+            if gof[a] == gof[b] and (own_min[(a[1], b[1])] > 0):
+                raise ValueError(f"breakpoints {a} and {b} share a phase boundary but must be "
+                                 f"{own_min[(a[1], b[1])]} s apart")
+        self._constrain("breakpoint order", G[0], 0.0, np.inf)
         self.order_rows = []
-        adjacent = set()
-        for (ka, ja), (kb, jb) in zip(order, order[1:]):
-            gap = self.T[kb][jb] - self.T[ka][ja]
-            if ka == kb and jb == ja + 1:
-                adjacent.add((ka, ja))
-                lo = own_min[(ja, jb)]
-                hi = 0.0 if (not creep and jb < 3) else np.inf
+        spanned = set()
+        for p in range(len(groups) - 1):
+            gap = G[p + 1] - G[p]
+            own = [(a, b) for a, b in own_pairs if gof[a] == p and gof[b] == p + 1]
+            if own:
+                spanned.update(own)
+                lo = max(own_min[(a[1], b[1])] for a, b in own)
+                fixed = any(not creep and b[1] < 3 for a, b in own)
                 self.order_rows.append(None)
-                self._constrain("breakpoint order", gap, lo, hi)
+                self._constrain("breakpoint order", gap, lo, 0.0 if fixed else np.inf)
             else:
                 self.order_rows.append(self._n_g)
                 self._constrain("phase order", gap, 0.0, np.inf)
-        self._constrain("breakpoint order", last, -np.inf, Ts)
+        self._constrain("breakpoint order", G[-1], -np.inf, Ts)
         lo_f = d.min_duration_s if d.min_duration_s is not None else -np.inf
         for k, T in enumerate(self.T):
             for j in range(3):
-                if (k, j) in adjacent:
+                a, b = (k, j), (k, j + 1)
+                if (a, b) in spanned or gof[a] == gof[b]:
                     continue
                 lo = own_min[(j, j + 1)]
                 if not creep and j < 2:
@@ -366,11 +418,16 @@ class StartNLP:
             self._constrain("breakpoint order", T[0], -np.inf, max_T0)
             if d.min_duration_s is not None:
                 self._constrain("breakpoint order", T[3], lo_f, np.inf)
-        # equal displacement at Ts (eq 6.26): linear in the breakpoints
-        dist = [profiles.start_distance_m(T[0], T[1], T[2], T[3], Ts, self.vc, self.v)
-                for T in self.T]
-        for k in range(1, self.K):
-            self._constrain("equal displacement", dist[k] - dist[0], 0.0, 0.0)
+        # equal displacement at Ts (eq 6.26): linear in the breakpoints; drives whose
+        # breakpoints share all four boundaries move alike, one row per such class
+        classes = {}
+        for k in range(self.K):
+            classes.setdefault(tuple(gof[(k, j)] for j in range(4)), k)
+        reps = list(classes.values())
+        dist = [profiles.start_distance_m(self.T[k][0], self.T[k][1], self.T[k][2],
+                                          self.T[k][3], Ts, self.vc, self.v) for k in reps]
+        for i in range(1, len(reps)):
+            self._constrain("equal displacement", dist[i] - dist[0], 0.0, 0.0)
 
     def _case(self, compiled: CompiledModel) -> CaseBlock:
         dyn = compiled.dyn
@@ -438,7 +495,7 @@ class StartNLP:
         case.z_index = self._wname[-1][1]
         Z = ca.reshape(case.Z, nf, n)
         S = ca.DM(case.scale)
-        t_col = self.point_times(self.T)
+        t_col = self.point_times(self.TB)
         xs, vs, accs = self._drive_motion(t_col, extra=False)
         offset = self._offset(case, t_col)
         free_abs = ca.repmat(S, 1, n) * Z + offset
@@ -467,7 +524,7 @@ class StartNLP:
                 L[i * d + r, e] = np.polyval(lagrange_basis(self.tau, r), tau)
         A_abs = ca.horzcat(ca.DM(y0[case.free]), free_abs)
         free_e = ca.mtimes(A_abs, ca.sparsify(ca.DM(L)))
-        t_ext = self.point_times(self.T, extra=True)
+        t_ext = self.point_times(self.TB, extra=True)
         xe, ve, ae = self._drive_motion(t_ext, extra=True)
         Ye = self._full_states(case, free_e, xe, ve, self.n_ext)
         te, qe, xce = case.compiled.out_held.map(self.n_ext, "serial")(
@@ -480,13 +537,14 @@ class StartNLP:
     def _interval_lengths_at_points(self):
         """1 x n_pts: the length of the interval each collocation point is in."""
         ca = self.ca
-        B = self.mesh.boundaries(self.T)
+        B = self.mesh.boundaries(self.TB)
         parts = []
         for p, n_p in enumerate(self.mesh.intervals):
             parts.append(ca.repmat((B[p + 1] - B[p]) / n_p, 1, n_p * self.degree))
         return ca.horzcat(*parts)
 
     def _limits(self):
+        self.slacks = []
         terms = {t.name for t in objective_terms(self.lp)}
         for case in self.cases:
             for pl in path_limits(self.lp, case.compiled.mesh):
@@ -496,6 +554,13 @@ class StartNLP:
                     continue  # the peak variable carries the rating: tension <= peak <= rating
                 margin = pl.margin(case.signals)
                 rows = margin / self.ca.repmat(self.ca.DM(pl.size), 1, margin.shape[1])
+                if self.opt.elastic_weight > 0:
+                    # elastic: the limit may give by a slack the objective pays for, so
+                    # that a warm start that breaks it is a feasible start
+                    name = f"{pl.name} slack ({case.compiled.mesh.loading})"
+                    slack = self._variable(name, 1, 0.0, 0.0, np.inf)
+                    self.slacks.append((name, self.ca.vec(rows)))
+                    rows = rows + self.ca.repmat(slack, rows.shape[0], rows.shape[1])
                 self._constrain(f"{pl.name} limit", rows, 0.0, np.inf)
 
     def _objective(self):
@@ -536,12 +601,19 @@ class StartNLP:
                 total = total + ca.sumsqr(s)
                 count += s.numel()
             f = f + term.weight * total / max(count, 1)
+        for name, _rows in self.slacks:
+            f = f + self.opt.elastic_weight * self._w[[n for n, _ in self._wname].index(name)]
         self.f = f
 
     # ------------------------------------------------------------------ the NLP
     def nlp(self) -> dict:
         ca = self.ca
-        return {"x": ca.vertcat(*self._w), "f": self.f, "g": ca.vertcat(*self._g)}
+        return {"x": ca.vertcat(*self._w), "p": self.P_sym, "f": self.f,
+                "g": ca.vertcat(*self._g)}
+
+    def parameters(self) -> np.ndarray:
+        """The NLP's parameters: the tie offsets, zero."""
+        return np.zeros(self.P_sym.shape[0])
 
     def bounds(self) -> dict:
         return {"lbx": np.concatenate(self._lbw), "ubx": np.concatenate(self._ubw),
@@ -552,7 +624,8 @@ class StartNLP:
         are interpolated at the points' times under that schedule."""
         w0 = np.concatenate(self._w0).copy()
         T = breakpoint_rows(schedule)
-        w0[self._slice("breakpoints")] = T.ravel()
+        w0[self._slice("breakpoints")] = [np.mean([T[kj] for kj in g]) for g in self.mesh.groups]
+        T = self.breakpoints_of(w0)
         t_col = self.point_times(T)
         peak_values = {}
         for case, run in zip(self.cases, runs):
@@ -580,9 +653,10 @@ class StartNLP:
         w = np.asarray(w0, float).copy()
         for case in self.cases:
             others = [s for s in self._w if s is not case.Z]
-            fun = ca.Function("residual", [case.Z, *others],
+            fun = ca.Function("residual", [case.Z, *others, self.P_sym],
                               [case.residual, ca.jacobian(case.residual, case.Z)]).expand()
             rest = [w[sl] for name, sl in self._wname if name != self._name_of(case)]
+            rest.append(self.parameters())
             for _ in range(iterations):
                 r, J = fun(w[case.z_index], *rest)
                 r = np.asarray(r).ravel()
@@ -590,6 +664,25 @@ class StartNLP:
                     break
                 w[case.z_index] -= spla.spsolve(J.sparse().tocsc(), r)
         return w
+
+    def with_slacks(self, w0: np.ndarray, margin: float = 1e-2) -> np.ndarray:
+        """``w0`` with each limit's elastic slack just above the limit's worst violation
+        there (scaled units), so that the start is strictly feasible."""
+        if not self.slacks:
+            return w0
+        ca = self.ca
+        w = np.asarray(w0, float).copy()
+        fun = ca.Function("limit_rows", [ca.vertcat(*self._w), self.P_sym],
+                          [rows for _name, rows in self.slacks])
+        out = fun(w, self.parameters())
+        for (name, _rows), rows in zip(self.slacks, out if isinstance(out, (list, tuple)) else [out]):
+            w[self._slice(name)] = max(0.0, -float(np.min(np.asarray(rows)))) + margin
+        return w
+
+    def slack_values(self, w) -> dict[str, float]:
+        """The elastic slacks at ``w``: how far each limit gives (scaled units)."""
+        w = np.asarray(w, float).ravel()
+        return {name: float(w[self._slice(name)][0]) for name, _rows in self.slacks}
 
     def _name_of(self, case: CaseBlock) -> str:
         return f"states ({case.compiled.mesh.loading})"
@@ -601,11 +694,15 @@ class StartNLP:
         raise KeyError(name)
 
     def breakpoints_of(self, w) -> np.ndarray:
-        return np.asarray(w, float).ravel()[self._slice("breakpoints")].reshape(self.K, 4)
+        """Drives x [T0, T1, T2, Tf] at the NLP variables ``w``, s."""
+        g = np.asarray(w, float).ravel()[self._slice("breakpoints")]
+        return np.array([[g[self.group_of[(k, j)]] for j in range(4)] for k in range(self.K)])
 
     def schedule_of(self, w, strategy: str = "optimised") -> Schedule:
+        # IPOPT holds bounds to within its tolerance: -1e-9 s is a start at 0
+        T = np.clip(self.breakpoints_of(w), 0.0, self.Ts)
         return schedule_of_breakpoints(self.lp.model.meta.name, self.drive_names,
-                                       self.breakpoints_of(w), self.Ts, self.vc, self.v,
+                                       T, self.Ts, self.vc, self.v,
                                        self.shape, strategy)
 
     def objective_scale(self) -> float:
@@ -629,7 +726,8 @@ class StartNLP:
             for case in self.cases:
                 outs += [case.collocation_signals.tension_N, case.collocation_signals.traction_N,
                          case.signals.tension_N]
-            self._eval = ca.Function("evaluate", [ca.vertcat(*self._w)], outs)
+            fun = ca.Function("evaluate", [ca.vertcat(*self._w), self.P_sym], outs)
+            self._eval = lambda w: fun(w, self.parameters())
         return self._eval
 
     def tensions_at_points(self, w) -> list[np.ndarray]:

@@ -115,14 +115,30 @@ class SolverOptions(Strict):
 
     * mesh: collocation intervals of about ``interval_s`` between consecutive breakpoints
       (no interval straddles one), Radau points of ``degree``, and the path limits also at
-      ``limit_points`` extra points inside each interval;
+      ``limit_points`` extra points inside each interval; breakpoints of a warm start
+      within ``tie_s`` of each other share one phase boundary (one decision variable:
+      drives started alike stay alike in that solve, without zero-length phases); with
+      ``split_ties`` a verified optimum whose tied breakpoints pull apart is re-solved
+      with them split (off by default: on the 1 km problem it took 30 s more and the
+      drives came back together, 0.13 % lower from the finer mesh alone);
     * continuation: the first NLP on ``coarse_elements`` elements when the problem's mesh
       is finer; the loop refines elements only when the forward check on the problem's
-      mesh fails;
+      mesh fails where the check on the NLP's mesh passes;
     * the loop: at most ``max_rounds`` solves, each followed by a forward simulation;
+      with several loading cases and ``case_continuation``, first the first case alone,
+      then every case from its optimum (on the 1 km problem, full and empty belt: 329
+      iterations from the strategies, far fewer from the loaded belt's optimum);
+    * limits are elastic: each may give by a slack that the objective pays for at
+      ``elastic_weight`` per unit of the limit's size, so that a warm start that breaks a
+      limit is a feasible start; a solve whose slacks do not end at zero has not met the
+      limits and is a failure (0 makes the limits hard);
+    * CasADi: with ``expand`` the NLP is expanded to scalar expressions before IPOPT
+      (faster evaluations, but on the 1 km problem a build of 5 s instead of 1.5 s
+      for about the same solve time);
     * IPOPT: ``max_iter``, ``tol``, ``acceptable_tol``, ``linear_solver``, ``mu_strategy``
-      (the barrier update: ``adaptive`` took half the iterations of ``monotone`` on the
-      1 km problem);
+      and ``mu_max`` (the barrier update: ``adaptive`` with its barrier capped at 0.1 found
+      the 1 km problem's lower optimum in fewer iterations than ``monotone``, which stopped
+      at a higher one, or an uncapped barrier, which rose to 6 on the way);
     * verification: the forward run may exceed a limit by ``limit_tolerance`` of its size,
       its peak tension may differ from the collocation's by ``peak_agreement``, and the
       drives' distances by ``displacement_tolerance``.
@@ -131,14 +147,20 @@ class SolverOptions(Strict):
     interval_s: Annotated[float, Field(gt=0.01, le=10.0)] = 1.0
     degree: Annotated[int, Field(ge=1, le=9)] = 3
     limit_points: Annotated[int, Field(ge=0, le=10)] = 1
+    tie_s: Annotated[float, Field(ge=0, le=1.0)] = 1e-3
+    split_ties: bool = False
+    elastic_weight: Annotated[float, Field(ge=0)] = 10.0
     peak_rows_fraction: Annotated[float, Field(ge=0, lt=1)] = 0.7
     coarse_elements: Annotated[int, Field(ge=4, le=20000)] = 40
-    max_rounds: Annotated[int, Field(ge=1, le=20)] = 2
+    max_rounds: Annotated[int, Field(ge=1, le=20)] = 3
+    case_continuation: bool = True
+    expand: bool = False
     max_iter: Annotated[int, Field(ge=1, le=100000)] = 500
     tol: Annotated[float, Field(gt=0, le=1.0)] = 1e-6
     acceptable_tol: Annotated[float, Field(gt=0, le=1.0)] = 1e-4
     linear_solver: Literal["mumps", "spral", "ma27", "ma57", "ma86", "ma97"] = "mumps"
     mu_strategy: Literal["adaptive", "monotone"] = "adaptive"
+    mu_max: Annotated[float, Field(gt=0)] = 0.1
     limit_tolerance: Annotated[float, Field(ge=0, le=0.5)] = 0.01
     peak_agreement: Annotated[float, Field(gt=0, le=0.5)] = 0.02
     displacement_tolerance: Annotated[float, Field(gt=0, le=0.1)] = 1e-3
