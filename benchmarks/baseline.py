@@ -170,16 +170,14 @@ class _Stage:
                                        self.shape, strategy="nelder-mead")
 
     def simulate(self, sched):
-        """Forward runs of ``sched``, one per case. Each schedule's integration segments
-        differ, so the integrators a run builds serve no later one: they are dropped
-        after it, which keeps the memory of a long search bounded."""
+        """Forward runs of ``sched``, one per case, on the compiled models (whose
+        integrators serve every schedule)."""
         from seqopt.simulate import simulate
 
         self.forward_runs += len(self.compiled)
         runs = []
         for case, c in self.compiled.items():
             runs.append(simulate(self.lp.model, sched, case, compiled=c, settle_s=self.settle))
-            c._integrators.clear()
         return runs
 
     def assess(self, sched, runs) -> dict:

@@ -10,6 +10,7 @@ cannot see.
 from __future__ import annotations
 
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -46,24 +47,58 @@ class CompiledModel:
     out_held: object
     symbols: tuple
     build_time_s: float
-    _integrators: dict = field(default_factory=dict)
+    integrator_cache: int = 64
+    _integrators: OrderedDict = field(default_factory=OrderedDict)
 
-    def integrator(self, grid: tuple[float, ...], rtol: float, atol: float):
+    def integrator(self, steps: int, rtol: float, atol: float):
+        """CVODES over ``steps`` equal steps of an output grid, from any start time t0 and
+        with any step h (both parameters, after the model's: ``[p; t0; h]``).
+
+        It runs in a time tau = 0 .. steps with t = t0 + h tau, so the output grid is
+        fixed while the times are not, and one integrator serves every schedule. The
+        cache holds at most ``integrator_cache`` integrators (the least recently used is
+        dropped); :func:`integrate` asks only for powers of two, so it stays small over
+        any number of runs."""
         import casadi as ca
 
-        key = (grid, rtol, atol)
-        if key not in self._integrators:
-            t, y, p = self.symbols
-            dae = {"x": y, "p": p, "t": t, "ode": self.ode(t, y, p)}
-            # implicit Adams-Moulton with Newton iterations on the exact sparse Jacobian:
-            # measured against BDF on the 1 km start it takes 25 % fewer steps for a
-            # smaller error (the belt is lightly damped, so accuracy, not stiffness,
-            # sets the step)
-            opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 200000,
-                    "linear_multistep_method": "adams", "linear_solver": "csparse",
-                    "newton_scheme": "direct"}
-            self._integrators[key] = ca.integrator("sim", "cvodes", dae, grid[0], list(grid), opts)
+        key = (steps, rtol, atol)
+        if key in self._integrators:
+            self._integrators.move_to_end(key)
+            return self._integrators[key]
+        t, y, p = self.symbols
+        tau, t0, h = ca.SX.sym("tau"), ca.SX.sym("t0"), ca.SX.sym("h")
+        dae = {"x": y, "p": ca.vertcat(p, t0, h), "t": tau, "ode": h * self.ode(t0 + h * tau, y, p)}
+        # implicit Adams-Moulton with Newton iterations on the exact sparse Jacobian:
+        # measured against BDF on the 1 km start it takes 25 % fewer steps for a
+        # smaller error (the belt is lightly damped, so accuracy, not stiffness,
+        # sets the step)
+        opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 200000,
+                "linear_multistep_method": "adams", "linear_solver": "csparse",
+                "newton_scheme": "direct"}
+        grid = [float(i) for i in range(steps + 1)]
+        self._integrators[key] = ca.integrator("sim", "cvodes", dae, 0.0, grid, opts)
+        while len(self._integrators) > self.integrator_cache:
+            self._integrators.popitem(last=False)
         return self._integrators[key]
+
+
+def _pieces(grid: tuple[float, ...]) -> list[tuple[float, float, int]]:
+    """A segment's output grid [a, s_1 .. s_m, b] (s uniform) as integration pieces
+    (t0, h, steps): a to s_1, the uniform steps in runs of powers of two, s_m to b."""
+    a, b, s = grid[0], grid[-1], grid[1:-1]
+    if not s:
+        return [(a, b - a, 1)]
+    out = [(a, s[0] - a, 1)]
+    n = len(s) - 1
+    if n:
+        h = (s[-1] - s[0]) / n
+        done = 0
+        while done < n:
+            k = 1 << ((n - done).bit_length() - 1)
+            out.append((s[0] + done * h, h, k))
+            done += k
+    out.append((s[-1], b - s[-1], 1))
+    return out
 
 
 def compile_model(model: ConveyorModel, loading: str = "empty", elements: int | None = None,
@@ -249,18 +284,19 @@ def integrate(compiled: CompiledModel, p: np.ndarray, t_end_s: float, sample_dt_
     for a, b in zip(bounds, bounds[1:]):
         seg = grid[(grid > a + 1e-12) & (grid < b - 1e-12)]
         seg_grid = tuple([a, *seg.tolist(), b])
-        integ = compiled.integrator(seg_grid, rtol, atol)
-        t_int = time.perf_counter()  # integration alone: the solver's run, not its set-up
-        try:
-            res = integ(x0=y, p=p)
-        except RuntimeError as exc:
-            raise ComputationError(f"the integrator failed between {a:.3f} s and {b:.3f} s: "
-                                   f"{str(exc).splitlines()[-1]}") from None
-        integration_time += time.perf_counter() - t_int
-        X = np.array(res["xf"])[:, 1:]  # the output grid repeats the segment's start
-        states.append(X)
+        for t0, h, steps in _pieces(seg_grid):
+            integ = compiled.integrator(steps, rtol, atol)
+            t_int = time.perf_counter()  # integration alone: the solver's run, not its set-up
+            try:
+                res = integ(x0=y, p=np.concatenate([p, [t0, h]]))
+            except RuntimeError as exc:
+                raise ComputationError(f"the integrator failed between {a:.3f} s and "
+                                       f"{b:.3f} s: {str(exc).splitlines()[-1]}") from None
+            integration_time += time.perf_counter() - t_int
+            X = np.array(res["xf"])[:, 1:]  # the output grid repeats the piece's start
+            states.append(X)
+            y = X[:, -1]
         times.append(np.array(seg_grid[1:]))
-        y = X[:, -1]
     X = np.hstack(states)
     if not np.all(np.isfinite(X)):
         raise ComputationError("the simulation diverged (non-finite state)")
