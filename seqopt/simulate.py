@@ -45,10 +45,21 @@ class CompiledModel:
     out: object
     ode_held: object   # the same right-hand side with the drives' references as inputs
     out_held: object
+    hold: object       # (t, y, p) -> y with the velocity-held drives on their references
     symbols: tuple
     build_time_s: float
     integrator_cache: int = 64
     _integrators: OrderedDict = field(default_factory=OrderedDict)
+    _maps: dict = field(default_factory=dict)
+
+    def mapped(self, name: str, n: int):
+        """``out`` or ``hold`` mapped over ``n`` instants (built once per length)."""
+        key = (name, n)
+        if key not in self._maps:
+            if len(self._maps) >= self.integrator_cache:
+                self._maps.clear()
+            self._maps[key] = getattr(self, name).map(n)
+        return self._maps[key]
 
     def integrator(self, steps: int, rtol: float, atol: float):
         """CVODES over ``steps`` equal steps of an output grid, from any start time t0 and
@@ -108,9 +119,9 @@ def compile_model(model: ConveyorModel, loading: str = "empty", elements: int | 
     t0 = time.perf_counter()
     mesh = build_mesh(model, loading, elements)
     dyn = build_dynamics(mesh, shapes, anti_rollback=anti_rollback)
-    ode, out, ode_held, out_held, symbols = dyn.functions()
+    ode, out, ode_held, out_held, hold, symbols = dyn.functions()
     return CompiledModel(mesh=mesh, dyn=dyn, ode=ode, out=out, ode_held=ode_held,
-                         out_held=out_held, symbols=symbols,
+                         out_held=out_held, hold=hold, symbols=symbols,
                          build_time_s=time.perf_counter() - t0)
 
 
@@ -285,6 +296,7 @@ def integrate(compiled: CompiledModel, p: np.ndarray, t_end_s: float, sample_dt_
         seg = grid[(grid > a + 1e-12) & (grid < b - 1e-12)]
         seg_grid = tuple([a, *seg.tolist(), b])
         for t0, h, steps in _pieces(seg_grid):
+            y = np.asarray(compiled.hold(t0, y, p)).ravel()
             integ = compiled.integrator(steps, rtol, atol)
             t_int = time.perf_counter()  # integration alone: the solver's run, not its set-up
             try:
@@ -298,9 +310,12 @@ def integrate(compiled: CompiledModel, p: np.ndarray, t_end_s: float, sample_dt_
             y = X[:, -1]
         times.append(np.array(seg_grid[1:]))
     X = np.hstack(states)
+    t = np.concatenate(times)
+    X = np.asarray(compiled.mapped("hold", X.shape[1])(t[None, :], X,
+                                                       np.tile(p[:, None], (1, X.shape[1]))))
     if not np.all(np.isfinite(X)):
         raise ComputationError("the simulation diverged (non-finite state)")
-    return np.concatenate(times), X, integration_time
+    return t, X, integration_time
 
 
 def simulate(model: ConveyorModel, schedule: Schedule, loading: str = "empty",
@@ -321,7 +336,7 @@ def simulate(model: ConveyorModel, schedule: Schedule, loading: str = "empty",
     cuts = switch_times_s(schedule, t_stop, t_fail)
     t, X, integration_time = integrate(compiled, p, t_end, sample_dt_s, cuts, rtol, atol)
     n_t = len(t)
-    out = compiled.out.map(n_t)
+    out = compiled.mapped("out", n_t)
     tension, traction, vref, xc = out(t[None, :], X, np.tile(p[:, None], (1, n_t)))
     sl = dyn.slices()
     v = X[sl["v"], :].T

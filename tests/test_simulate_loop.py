@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from seqopt.schema.problem import load_problem
 from seqopt.schema.schedule import schedule_of_breakpoints
@@ -73,3 +74,29 @@ def test_results_do_not_depend_on_the_cache():
         simulate(lp.model, other, "full", compiled=used, settle_s=1.0)
     again = simulate(lp.model, s, "full", compiled=used, settle_s=1.0)
     assert np.array_equal(fresh.states, again.states)
+
+
+def test_velocity_held_drives_stay_exactly_on_their_reference():
+    """A velocity-held drive follows its reference speed and position exactly, through
+    every acceleration step of a start and of a controlled stop (no drift of the
+    integrated reference acceleration)."""
+    from seqopt.physics import profiles
+
+    lp = load_problem(SMOKE)
+    compiled = compile_model(lp.model, "full", 6)
+    assert all(compiled.dyn.velocity_controlled)
+    for s in list(_random_schedules(lp, 3, seed=4)):
+        start = simulate(lp.model, s, "full", compiled=compiled, settle_s=1.0)
+        assert np.array_equal(start.drive_speed_m_s, start.drive_reference_m_s)
+        for k, d in enumerate(s.drives):
+            x = profiles.start_position_m(start.t_s, d.T0_s, d.T1_s, d.T2_s, d.Tf_s,
+                                          d.creep_speed_m_s, d.speed_m_s, d.shape)
+            assert np.max(np.abs(start.drive_distance_m[:, k] - x)) < 1e-9
+        stop = simulate(lp.model, s, "full", compiled=compiled, event="stop", settle_s=1.0)
+        assert np.max(np.abs(stop.drive_speed_m_s - stop.drive_reference_m_s)) < 1e-12
+        Ts = s.duration_s
+        for k, d in enumerate(s.drives):
+            one_way = profiles.start_position_m(Ts, d.T0_s, d.T1_s, d.T2_s, d.Tf_s,
+                                                d.creep_speed_m_s, d.speed_m_s, d.shape)
+            assert stop.drive_distance_m[-1, k] == pytest.approx(
+                2 * one_way + d.speed_m_s * 1.0, abs=1e-9)

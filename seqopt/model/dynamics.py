@@ -158,6 +158,30 @@ class BeltDynamics:
         before = t < t_stop
         return m.if_else(before, v_start, v_stop), m.if_else(before, a_start, a_stop)
 
+    def reference_position_m(self, t, p, k):
+        """Reference position of drive k at time t, the integral of :meth:`reference`'s
+        speed (start, then stop), m."""
+        T0, T1, T2, Tf, Ts, vc, vr, t_stop = (p[PARAMS_PER_DRIVE * k + j]
+                                               for j in range(PARAMS_PER_DRIVE))
+        return profiles.stop_position_m(t, t_stop, Ts, T0, T1, T2, Tf, vc, vr, self.shapes[k])
+
+    def held_on_reference(self, t, y, p, lib):
+        """The state ``y`` with each velocity-held drive's node exactly on its reference
+        position and speed while it has power: the integrator integrates the reference
+        acceleration, and its error in that integral would otherwise stay (about
+        5e-5 m/s after a start at the default tolerance)."""
+        _v, _a, powered = self.drive_inputs(t, p)
+        sl = self.slices()
+        out = y * 1.0
+        for k, i in enumerate(self.drive_nodes):
+            if not self.velocity_controlled[k]:
+                continue
+            ix, iv = sl["x"].start + i, sl["v"].start + i
+            v_ref, _a_ref = self.reference(t, p, k)
+            out[ix] = powered * self.reference_position_m(t, p, k) + (1 - powered) * y[ix]
+            out[iv] = powered * v_ref + (1 - powered) * y[iv]
+        return out
+
     def drag_N(self, v, other_N, irr_N):
         """Drag: the velocity ramp (eq 4.61) on all drag, eq 4.63's speed form on IRR, N.
 
@@ -357,7 +381,9 @@ class BeltDynamics:
         tension, traction, _vref, xc = self.outputs_given_reference(y, vs, accs, 1.0, ca)
         out_held = ca.Function("out_held", [y, v_ref, a_ref], [tension, traction, xc],
                                ["y", "v_ref", "a_ref"], ["tension", "traction", "xc"])
-        return ode, out, ode_held, out_held, (t, y, p)
+        hold = ca.Function("hold", [t, y, p], [self.held_on_reference(t, y, p, ca)],
+                           ["t", "y", "p"], ["y_held"])
+        return ode, out, ode_held, out_held, hold, (t, y, p)
 
 
 def build_dynamics(mesh: Mesh, shapes: tuple[str, ...] | None = None,

@@ -171,6 +171,19 @@ def stop_speed_m_s(t_s, t_stop_s, duration_s, T0_s, T1_s, T2_s, Tf_s, creep_spee
     return m.if_else(t_s < t_stop_s, speed_m_s, v)
 
 
+def stop_position_m(t_s, t_stop_s, duration_s, T0_s, T1_s, T2_s, Tf_s, creep_speed_m_s,
+                    speed_m_s, shape="harrison"):
+    """Distance travelled by time t on a start followed by a controlled stop at
+    ``t_stop_s`` (the integral of :func:`start_speed_m_s`, then of
+    :func:`stop_speed_m_s`), m. The stop's distance is the start's (eq 6.26) by symmetry."""
+    args = (T0_s, T1_s, T2_s, Tf_s, creep_speed_m_s, speed_m_s, shape)
+    before = start_position_m(t_s, *args)
+    at_stop = start_position_m(t_stop_s, *args)
+    t_mirror = duration_s - (t_s - t_stop_s)
+    after = at_stop + start_position_m(duration_s, *args) - start_position_m(t_mirror, *args)
+    return m.if_else(t_s < t_stop_s, before, after)
+
+
 def stop_acceleration_m_s2(t_s, t_stop_s, duration_s, T0_s, T1_s, T2_s, Tf_s, creep_speed_m_s,
                            speed_m_s, shape="harrison"):
     """Acceleration of :func:`stop_speed_m_s`, m/s^2."""

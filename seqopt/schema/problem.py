@@ -29,7 +29,7 @@ from typing import Annotated, Literal
 from pydantic import Field, model_validator
 
 from seqopt.errors import InputError
-from seqopt.schema.model import ConveyorModel, Strict
+from seqopt.schema.model import PLC_RESOLUTION_S, ConveyorModel, Strict
 
 
 class StartSpec(Strict):
@@ -102,8 +102,8 @@ class Decision(Strict):
 
     min_duration_s: Annotated[float, Field(gt=0, le=3600)] | None = None
     shapes: list[Literal["harrison", "nordell", "linear"]] | None = None
-    min_ramp_s: Annotated[float, Field(gt=0, le=3600)] = 0.5
-    min_s_curve_s: Annotated[float, Field(gt=0, le=3600)] = 2.0
+    min_ramp_s: Annotated[float, Field(ge=PLC_RESOLUTION_S, le=3600)] = 0.5
+    min_s_curve_s: Annotated[float, Field(ge=PLC_RESOLUTION_S, le=3600)] = 2.0
     max_T0_s: Annotated[float, Field(ge=0, le=3600)] | None = None
     settle_s: Annotated[float, Field(ge=0, le=600)] = 5.0
 
@@ -136,9 +136,10 @@ class SolverOptions(Strict):
       (faster evaluations, but on the 1 km problem a build of 5 s instead of 1.5 s
       for about the same solve time);
     * IPOPT: ``max_iter``, ``tol``, ``acceptable_tol``, ``linear_solver``, ``mu_strategy``
-      and ``mu_max`` (the barrier update: ``adaptive`` with its barrier capped at 0.1 found
-      the 1 km problem's lower optimum in fewer iterations than ``monotone``, which stopped
-      at a higher one, or an uncapped barrier, which rose to 6 on the way);
+      and ``mu_max`` (the barrier update: ``adaptive`` with its barrier capped at 0.01;
+      on the 1 km problem an uncapped barrier rose to 6 on the way, ``monotone`` stopped
+      at a higher local optimum, and a cap of 0.1 reached the lower one or a higher one
+      depending on differences of 1e-5 in the warm start's simulation);
     * verification: the forward run may exceed a limit by ``limit_tolerance`` of its size,
       its peak tension may differ from the collocation's by ``peak_agreement``, and the
       drives' distances by ``displacement_tolerance``.
@@ -160,7 +161,7 @@ class SolverOptions(Strict):
     acceptable_tol: Annotated[float, Field(gt=0, le=1.0)] = 1e-4
     linear_solver: Literal["mumps", "spral", "ma27", "ma57", "ma86", "ma97"] = "mumps"
     mu_strategy: Literal["adaptive", "monotone"] = "adaptive"
-    mu_max: Annotated[float, Field(gt=0)] = 0.1
+    mu_max: Annotated[float, Field(gt=0)] = 0.01
     limit_tolerance: Annotated[float, Field(ge=0, le=0.5)] = 0.01
     peak_agreement: Annotated[float, Field(gt=0, le=0.5)] = 0.02
     displacement_tolerance: Annotated[float, Field(gt=0, le=0.1)] = 1e-3
@@ -209,6 +210,15 @@ class LoadedProblem:
             if case not in model.loading_names():
                 raise InputError(source, "loading", f"unknown loading case '{case}' (model has "
                                                     f"{', '.join(model.loading_names())})")
+        v = model.running_speed_m_s
+        if problem.start.speed_m_s is not None and problem.start.speed_m_s > v * (1 + 1e-9):
+            raise InputError(source, "start.speed_m_s",
+                             f"{problem.start.speed_m_s} m/s exceeds the running speed of model "
+                             f"'{model.meta.name}' ({v} m/s)")
+        if problem.start.creep_speed_m_s >= self.speed_m_s:
+            raise InputError(source, "start.creep_speed_m_s",
+                             f"{problem.start.creep_speed_m_s} m/s is not below the running "
+                             f"speed {self.speed_m_s} m/s")
         tk = model.takeup
         margin = problem.limits.takeup_margin_m
         if tk.travel_max_m - margin <= 0 or tk.travel_min_m + margin >= 0:
@@ -241,10 +251,14 @@ class LoadedProblem:
 
         st = self.problem.start
         ref = self.model.reference_start
+        res = PLC_RESOLUTION_S
+        dur = st.duration_s
         ramp = ref.ramp_s if st.creep_speed_m_s > 0 else 0.0
         creep = ref.creep_s if st.creep_speed_m_s > 0 else 0.0
-        if ramp + creep >= st.duration_s:
-            ramp, creep = 0.1 * st.duration_s, 0.1 * st.duration_s
+        # the ramp (with a creep speed) and the S-curve last at least the PLC's resolution
+        if ramp + creep > dur - res or (st.creep_speed_m_s > 0 and ramp < res):
+            ramp = max(0.1 * dur, res) if st.creep_speed_m_s > 0 else 0.0
+            creep = min(0.1 * dur, max(dur - ramp - res, 0.0)) if st.creep_speed_m_s > 0 else 0.0
         drives = [DriveProfile(name=d.name, T0_s=0.0, T1_s=ramp, T2_s=ramp + creep,
                                Tf_s=st.duration_s, Ts_s=st.duration_s,
                                creep_speed_m_s=st.creep_speed_m_s, speed_m_s=self.speed_m_s,
@@ -253,13 +267,42 @@ class LoadedProblem:
         return Schedule(model=self.model.meta.name, strategy="concurrent", drives=drives)
 
 
+def model_reference(ref: str, problem_path: Path, source: str = "") -> Path:
+    """The model file a problem's ``model = "..."`` names.
+
+    An absolute path is taken as it is, a relative one from the problem file's folder; a
+    bare name (no directory part) is a file beside the problem, else ``models/NAME`` or
+    ``models/NAME.toml``. A path that is not there is an error, never replaced by a
+    built-in model of the same name."""
+    from seqopt.schema.load import builtin_file, is_bare_name
+
+    folder = problem_path.parent
+    given = Path(ref)
+    path = given if given.is_absolute() else folder / given
+    try:
+        # a bare name that is the problem file's own (problems/x.toml naming model x.toml)
+        # means the model of that name, not the problem itself
+        there = path.exists() and not (is_bare_name(ref) and path.samefile(problem_path))
+    except (OSError, ValueError):  # a name too long, a NUL byte
+        there = False
+    if there:
+        return path
+    if is_bare_name(ref):
+        found = builtin_file(ref, "models")
+        if found is not None:
+            return found
+        raise InputError(source, "model", f"'{ref}' not found beside the problem file "
+                                          f"({folder}) nor in models/")
+    raise InputError(source, "model", f"'{ref}' not found ({path}; a relative path is read "
+                                      f"from the problem file's folder)")
+
+
 def load_problem(path: str | Path) -> LoadedProblem:
-    """Read, validate and resolve a problem file (its model path is relative to it)."""
+    """Read, validate and resolve a problem file (its model path is relative to it; a bare
+    model name may also be one of ``models/``)."""
     from seqopt.schema.load import load_model, read_toml, resolve_path, validate
 
     p = resolve_path(path, "problems")
     problem = validate(Problem, read_toml(p), str(p))
-    model_ref = Path(problem.model)
-    if not model_ref.is_absolute() and (p.parent / model_ref).exists():
-        model_ref = p.parent / model_ref
-    return LoadedProblem(problem, load_model(model_ref), str(p))
+    model_path = model_reference(problem.model, p, str(p))
+    return LoadedProblem(problem, load_model(model_path, resolve=False), str(p))
