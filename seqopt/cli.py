@@ -62,8 +62,37 @@ def _print_static(out: dict) -> None:
     con.print(t)
 
 
-def _parse_delays(text: str | None) -> list[float] | None:
+# numeric flags and the schema fields whose bounds they are held to:
+# dest -> (flag, schema module, class, field)
+_NUMERIC_FLAGS = {
+    "elements": ("--elements", "problem", "Problem", "elements"),
+    "settle_s": ("--settle-s", "problem", "Decision", "settle_s"),
+    "duration_s": ("--duration-s", "problem", "StartSpec", "duration_s"),
+    "at": ("--at", "schedule", "DriveProfile", "T0_s"),
+}
+# (--dt is checked against the schedule it samples, --timeout by seqopt.export.push)
+
+
+def _check_numeric_flags(args) -> None:
+    """Every numeric flag given, by the bounds of the file field it stands for."""
+    import importlib
+
+    from seqopt.schema.load import check_value
+
+    for dest, (flag, module, cls, field) in _NUMERIC_FLAGS.items():
+        value = getattr(args, dest, None)
+        if value is not None:
+            schema = getattr(importlib.import_module(f"seqopt.schema.{module}"), cls)
+            check_value(value, schema, field, flag)
+
+
+def _parse_delays(text: str | None, model=None) -> list[float] | None:
+    """``--delays d1,d2,...``: times (bounded as a schedule's breakpoints), as many as the
+    model's drives less one (D1->D2 .. up to the last drive) or as many as its drives (the
+    last back to the first, as ``seqopt delays`` lists them)."""
     from seqopt.errors import InputError
+    from seqopt.schema.load import check_value
+    from seqopt.schema.schedule import DriveProfile
 
     if text is None:
         return None
@@ -71,6 +100,17 @@ def _parse_delays(text: str | None) -> list[float] | None:
         values = [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
         raise InputError("", "--delays", f"'{text}' is not a comma-separated list of seconds") from None
+    for v in values:
+        check_value(v, DriveProfile, "T0_s", "--delays")
+    if model is not None:
+        n = len(model.drives)
+        if not n - 1 <= len(values) <= n or not values:
+            order = [d.name for d in model.drives_in_running_order()]
+            raise InputError("", "--delays", f"{len(values)} value(s) for the {n} drives of "
+                                             f"'{model.meta.name}': give {n - 1} "
+                                             f"({order[0]}->{order[1 % n]} ..), or {n} with "
+                                             f"{order[-1]}->{order[0]} as 'seqopt delays' lists "
+                                             f"them")
     return values
 
 
@@ -81,8 +121,50 @@ def _schedule_for(model, args):
 
     if getattr(args, "schedule", None):
         return load_schedule(args.schedule).for_model(model, args.schedule)
-    return make_schedule(model, args.strategy, _parse_delays(getattr(args, "delays", None)),
+    return make_schedule(model, args.strategy,
+                         _parse_delays(getattr(args, "delays", None), model),
                          getattr(args, "duration_s", None), args.elements)
+
+
+def _check_out_dir(path: str, flag: str = "--out") -> None:
+    """Refuse an output folder that cannot be one (a file, a name too long) before any
+    computation."""
+    import errno
+    import os
+    import stat
+
+    from seqopt.errors import InputError
+
+    try:
+        mode = os.stat(path).st_mode
+    except OSError as exc:
+        if exc.errno == errno.ENOENT:
+            return  # made when the outputs are written
+        raise InputError(path, flag, f"cannot use as the output folder "
+                                     f"({exc.strerror or exc.__class__.__name__})") from None
+    except ValueError:
+        raise InputError(repr(path), flag, "not a valid folder name") from None
+    if not stat.S_ISDIR(mode):
+        raise InputError(path, flag, "exists and is not a folder")
+
+
+def _check_at(args, schedule) -> None:
+    """``--at`` only for an event that has a time, and within the longest settle (the
+    problem's ``decision.settle_s`` bound) after the start ends."""
+    from seqopt.errors import InputError
+    from seqopt.schema.load import field_bound
+    from seqopt.schema.problem import Decision
+
+    if args.at is None:
+        return
+    if args.event == "start":
+        raise InputError("", "--at", "a start has no stop time: give --event stop, estop or "
+                                     "abort")
+    latest = field_bound(Decision, "settle_s")
+    end = schedule.duration_s
+    if args.at > end + latest:
+        raise InputError("", "--at", f"{args.at:g} s is more than {latest:g} s (the longest "
+                                     f"settle) after the start ends ({end:g} s)")
 
 
 def _cmd_simulate(args) -> int:
@@ -91,12 +173,19 @@ def _cmd_simulate(args) -> int:
     from seqopt.schema import load_model
     from seqopt.simulate import save_result, simulate
 
+    from seqopt.errors import InputError
+
     t0 = time.perf_counter()
+    _check_out_dir(args.out)
     model = load_model(args.model)
     schedule = _schedule_for(model, args)
+    _check_at(args, schedule)
     result = simulate(model, schedule, args.loading, args.event, args.at, args.elements,
                       args.settle_s)
-    save_result(result, args.out, wall_time_s=lambda: time.perf_counter() - t0 + _IMPORT_S)
+    try:
+        save_result(result, args.out, wall_time_s=lambda: time.perf_counter() - t0 + _IMPORT_S)
+    except OSError as exc:
+        raise InputError(args.out, "--out", f"cannot write ({exc.strerror or exc})") from None
     met = result.metrics()
     if not args.quiet:
         print(f"{met['model']}: {met['event']} '{met['strategy']}', loading '{met['loading']}', "
@@ -134,8 +223,8 @@ def _cmd_schedule(args) -> int:
     from seqopt.strategies import make_schedule
 
     model = load_model(args.model)
-    sched = make_schedule(model, args.strategy, _parse_delays(args.delays), args.duration_s,
-                          args.elements)
+    sched = make_schedule(model, args.strategy, _parse_delays(args.delays, model),
+                          args.duration_s, args.elements)
     if args.json:
         print(sched.model_dump_json(indent=1, exclude_none=True))
         return 0
@@ -206,14 +295,21 @@ def _add_table_args(p):
 
 
 def _cmd_compare(args) -> int:
+    from seqopt.errors import InputError
     from seqopt.report import compare, write_report
+    from seqopt.schema.problem import load_problem
 
+    _check_out_dir(args.out)
     names = None
     if args.strategies is not None:
         names = [n.strip() for n in args.strategies.split(",") if n.strip()]
-    comp = compare(args.problem, names, args.schedule, args.elements, _parse_delays(args.delays),
+    lp = load_problem(args.problem)
+    comp = compare(lp, names, args.schedule, args.elements, _parse_delays(args.delays, lp.model),
                    progress=not args.quiet)
-    written = write_report(comp, args.out)
+    try:
+        written = write_report(comp, args.out)
+    except OSError as exc:
+        raise InputError(args.out, "--out", f"cannot write ({exc.strerror or exc})") from None
     if not args.quiet:
         for note in comp.notes:
             print(f"note: {note}")
@@ -281,6 +377,7 @@ def _cmd_optimise(args) -> int:
     from seqopt.schema.load import validate
     from seqopt.schema.problem import Objective, load_problem
 
+    _check_out_dir(args.out)
     lp = load_problem(args.problem)
     weights = _parse_objective(args.objective)
     if weights is not None:
@@ -299,7 +396,10 @@ def _cmd_optimise(args) -> int:
                        log=None if args.quiet else (lambda m: print(m, file=sys.stderr)))
     finally:
         stop()
-    write_outputs(lp, res, args.out, elements=args.elements, progress=not args.quiet)
+    try:
+        write_outputs(lp, res, args.out, elements=args.elements, progress=not args.quiet)
+    except OSError as exc:
+        raise InputError(args.out, "--out", f"cannot write ({exc.strerror or exc})") from None
     v = res.verification
     if not args.quiet:
         print(f"optimised {lp.model.meta.name}: objective {res.objective_value:.5g}, "
@@ -437,6 +537,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        _check_numeric_flags(args)
         return int(args.func(args) or 0)
     except SeqoptError as exc:
         print(f"seqopt: error: {exc}", file=sys.stderr)

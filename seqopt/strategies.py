@@ -16,11 +16,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from pydantic import ValidationError
 
 from seqopt.errors import InputError
 from seqopt.model.dynamics import NEVER_S
 from seqopt.physics.profiles import start_distance_m
-from seqopt.schema.model import ConveyorModel
+from seqopt.schema.load import format_validation_error
+from seqopt.schema.model import PLC_RESOLUTION_S, ConveyorModel
 from seqopt.schema.schedule import DriveProfile, Schedule, concurrent_schedule
 
 STRATEGIES = ("concurrent", "sequenced-accel", "sequenced-breakaway")
@@ -32,10 +34,16 @@ def reference_profile(model: ConveyorModel, duration_s: float | None = None) -> 
     ref = concurrent_schedule(model).drives[0]
     if duration_s is None:
         return ref
-    if duration_s <= ref.T2_s:
+    if not duration_s >= ref.T2_s + PLC_RESOLUTION_S:  # also NaN
         raise InputError("", "duration_s", f"{duration_s} s leaves no time for the S-curve after "
-                                           f"the ramp and creep ({ref.T2_s} s)")
-    return ref.model_copy(update={"Tf_s": duration_s, "Ts_s": duration_s})
+                                           f"the ramp and creep ({ref.T2_s} s; it needs at "
+                                           f"least {PLC_RESOLUTION_S} s)")
+    try:
+        return DriveProfile.model_validate(ref.model_dump() | {"Tf_s": duration_s,
+                                                               "Ts_s": duration_s})
+    except ValidationError as err:
+        _, reason = format_validation_error(DriveProfile, err)
+        raise InputError("", "duration_s", reason) from None
 
 
 def tf_for_distance_s(distance_m, T0_s, T1_s, T2_s, Ts_s, creep_speed_m_s, speed_m_s) -> float:
@@ -52,6 +60,11 @@ def _closing(name: str, prof: DriveProfile) -> DriveProfile:
         raise InputError("", "delays", f"drive {name}: the schedule cannot close: equal "
                                        f"displacement needs Tf = {prof.Tf_s:.3f} s before "
                                        f"T2 = {prof.T2_s:.3f} s")
+    if prof.Tf_s < prof.T2_s + PLC_RESOLUTION_S - 1e-9:
+        raise InputError("", "delays", f"drive {name}: the schedule cannot close: equal "
+                                       f"displacement needs Tf = {prof.Tf_s:.4f} s, an S-curve "
+                                       f"from T2 = {prof.T2_s:.4f} s shorter than "
+                                       f"{PLC_RESOLUTION_S} s")
     if prof.Tf_s > prof.Ts_s + 1e-9:
         raise InputError("", "delays", f"drive {name}: Tf = {prof.Tf_s:.3f} s falls after "
                                        f"Ts = {prof.Ts_s:.3f} s")
@@ -62,9 +75,11 @@ def _offsets_s(delays_s: list[float], n_drives: int) -> list[float]:
     """Delay of each drive (running order) after the last one, which is next to the
     take-up: the S-curves start against the belt's travel."""
     need = n_drives - 1
-    if len(delays_s) < need:
-        raise InputError("", "delays", f"{len(delays_s)} delays given; {need} are needed for "
-                                       f"{n_drives} drives (D1->D2, D2->D3, ...)")
+    if not need <= len(delays_s) <= n_drives:
+        raise InputError("", "delays", f"{len(delays_s)} delays given for {n_drives} drives: "
+                                       f"give {need} (D1->D2, D2->D3, ...), or {n_drives} with "
+                                       f"the last back to the first, as 'seqopt delays' lists "
+                                       f"them")
     if any((not np.isfinite(d)) or d < 0 for d in delays_s):
         raise InputError("", "delays", "delays must be finite and not negative")
     off = [0.0] * n_drives
@@ -95,7 +110,11 @@ def sequenced_schedule(model: ConveyorModel, strategy: str, delays_s: list[float
             name=d.name, T0_s=T0, T1_s=T1, T2_s=T2, Tf_s=Tf, Ts_s=ref.Ts_s,
             creep_speed_m_s=ref.creep_speed_m_s, speed_m_s=ref.speed_m_s, shape=ref.shape)
         _closing(d.name, prof)
-        drives.append(DriveProfile.model_validate(prof.model_dump()))
+        try:
+            drives.append(DriveProfile.model_validate(prof.model_dump()))
+        except ValidationError as err:
+            _, reason = format_validation_error(DriveProfile, err)
+            raise InputError("", "delays", f"drive {d.name}: {reason}") from None
     return Schedule(model=model.meta.name, strategy=strategy, drives=drives,
                     delays_s=list(delays_s))
 

@@ -23,6 +23,8 @@ from seqopt.errors import InputError, SeqoptError
 from seqopt.export.tables import SampledSchedule
 
 DEFAULT_TIMEOUT_S = 5.0
+MAX_TIMEOUT_S = 600.0
+"""Longest connection and request timeout, s (asyncio cannot wait for an infinite one)."""
 
 
 class PushError(SeqoptError):
@@ -131,6 +133,9 @@ async def push_tables_async(sampled: SampledSchedule, endpoint: str, nodes: list
     check_endpoint(endpoint)
     if not timeout_s > 0:
         raise InputError("", "--timeout", f"must be positive, got {timeout_s!r}")
+    if not timeout_s <= MAX_TIMEOUT_S:
+        raise InputError("", "--timeout", f"must be at most {MAX_TIMEOUT_S:g} s, got "
+                                          f"{timeout_s!r}")
     node_ids = _parse_nodes(nodes, sampled)
     # asyncua logs session and security defaults; the user gets one line, not those
     log = logging.getLogger("asyncua")

@@ -100,6 +100,10 @@ def step_count(dt_s: float, duration_s: float, field_name: str = "--dt", source:
         raise InputError(source, field_name, f"the sample step {dt_s:g} s is longer than the "
                                              f"schedule ({duration_s:g} s)")
     ratio = duration_s / dt_s
+    if not ratio < MAX_SAMPLES:  # also a step so small that the ratio overflows
+        raise InputError(source, field_name, f"a step of {dt_s:g} s over {duration_s:g} s gives "
+                                             f"more than {MAX_SAMPLES} samples per table; "
+                                             f"choose a larger step")
     whole = round(ratio)
     n = whole if abs(ratio - whole) <= _WHOLE_TOL * max(1.0, ratio) else math.ceil(ratio)
     if n + 1 > MAX_SAMPLES:
@@ -180,6 +184,8 @@ def sample_schedule(schedule: Schedule, dt_s: float, unit: str = "m/s", model=No
     picked = select_drives(schedule, drives, source)
     n = step_count(dt_s, schedule.duration_s, source=source)
     factors = unit_factors(picked, unit, model, source)
+    if model is not None:
+        schedule.check_speeds(model, source, [d.name for d in picked])
     t = np.arange(n + 1) * dt_s
     tables = []
     for d in picked:

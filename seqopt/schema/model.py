@@ -22,6 +22,11 @@ MAX_LENGTH_M = 1.0e5
 MAX_FORCE_N = 1.0e8
 MAX_MASS_KG = 1.0e7
 
+PLC_RESOLUTION_S = 1.0e-3
+"""Time resolution of a drive's start profile, s: the PLC's 1 ms. Computed breakpoints are
+rounded to it, and a ramp or S-curve that changes the speed lasts at least this long (a
+shorter one is a speed step the drives cannot follow)."""
+
 PositiveLength = Annotated[float, Field(gt=0, le=MAX_LENGTH_M)]
 NonNegLength = Annotated[float, Field(ge=0, le=MAX_LENGTH_M)]
 SmallLength = Annotated[float, Field(gt=0, le=100.0)]
@@ -501,9 +506,16 @@ class ReferenceStart(Strict):
 
     ramp_s: Annotated[float, Field(ge=0, le=3600)] = 0.0
     creep_s: Annotated[float, Field(ge=0, le=3600)] = 0.0
-    s_curve_s: Annotated[float, Field(gt=0, le=3600)]
+    s_curve_s: Annotated[float, Field(ge=PLC_RESOLUTION_S, le=3600)]
     creep_speed_fraction: Annotated[float, Field(ge=0, lt=1)] = 0.0
     shape: Literal["harrison", "nordell", "linear"] = "harrison"
+
+    @model_validator(mode="after")
+    def _ramp_takes_time(self):
+        if self.creep_speed_fraction > 0 and self.ramp_s < PLC_RESOLUTION_S:
+            raise ValueError(f"ramp_s = {self.ramp_s} s: the ramp to creep speed must last at "
+                             f"least {PLC_RESOLUTION_S} s (a step the drives cannot follow)")
+        return self
 
     @property
     def duration_s(self) -> float:

@@ -8,15 +8,19 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from seqopt.errors import InputError
-from seqopt.schema.model import ConveyorModel, Strict
+from seqopt.schema.model import PLC_RESOLUTION_S, ConveyorModel, Strict
 
 Time = Annotated[float, Field(ge=0, le=1.0e5)]
+
+_ORDER_TOL_S = 1e-9  # floating-point slack of the breakpoint checks, s
+_DIGITS = round(-math.log10(PLC_RESOLUTION_S))  # decimals of PLC_RESOLUTION_S (3: 1 ms)
 
 
 class DriveProfile(Strict):
@@ -37,11 +41,26 @@ class DriveProfile(Strict):
         seq = [("T0_s", self.T0_s), ("T1_s", self.T1_s), ("T2_s", self.T2_s),
                ("Tf_s", self.Tf_s), ("Ts_s", self.Ts_s)]
         for (a, va), (b, vb) in zip(seq, seq[1:]):
-            if vb < va - 1e-9:
+            if vb < va - _ORDER_TOL_S:
                 raise ValueError(f"{b} = {vb} s comes before {a} = {va} s; breakpoints must be "
                                  f"in order T0 <= T1 <= T2 <= Tf <= Ts")
         if self.creep_speed_m_s > self.speed_m_s:
             raise ValueError("creep_speed_m_s exceeds speed_m_s")
+        # a ramp or S-curve that changes the speed in less than the PLC's resolution is a
+        # speed step: the drives cannot follow it (and the model would see none)
+        res = PLC_RESOLUTION_S
+        if self.creep_speed_m_s > 0 and self.T1_s - self.T0_s < res - _ORDER_TOL_S:
+            raise ValueError(
+                f"drive '{self.name}': the ramp to creep speed {self.creep_speed_m_s} m/s from "
+                f"T0_s = {self.T0_s} s to T1_s = {self.T1_s} s lasts "
+                f"{self.T1_s - self.T0_s:.6g} s; it must last at least {res} s (the PLC's "
+                f"resolution): a shorter one is a speed step the drives cannot follow")
+        if self.speed_m_s > self.creep_speed_m_s and self.Tf_s - self.T2_s < res - _ORDER_TOL_S:
+            raise ValueError(
+                f"drive '{self.name}': the S-curve to {self.speed_m_s} m/s from T2_s = "
+                f"{self.T2_s} s to Tf_s = {self.Tf_s} s lasts {self.Tf_s - self.T2_s:.6g} s; it "
+                f"must last at least {res} s (the PLC's resolution): a shorter one is a speed "
+                f"step the drives cannot follow")
         return self
 
     def distance_m(self) -> float:
@@ -61,8 +80,32 @@ class Schedule(Strict):
     objective_value: float | None = None
     delays_s: list[float] | None = None
 
+    @field_validator("drives")
+    @classmethod
+    def _names_once(cls, drives: list[DriveProfile]) -> list[DriveProfile]:
+        first: dict[str, int] = {}
+        for i, d in enumerate(drives):
+            if d.name in first:
+                raise ValueError(f"drive '{d.name}' is listed twice (drives[{first[d.name]}] "
+                                 f"and drives[{i}])")
+            first[d.name] = i
+        return drives
+
+    def check_speeds(self, model: ConveyorModel, source: str = "",
+                     names: list[str] | None = None) -> None:
+        """Refuse a profile (of the drives in ``names``, default all) faster than the
+        model's running speed: the belt, its load and its drives are described for that
+        speed."""
+        v = model.running_speed_m_s
+        for i, d in enumerate(self.drives):
+            if (names is None or d.name in names) and d.speed_m_s > v * (1 + 1e-9):
+                raise InputError(source, f"drives[{i}].speed_m_s",
+                                 f"drive '{d.name}': {d.speed_m_s} m/s exceeds the running "
+                                 f"speed of model '{model.meta.name}' ({v} m/s)")
+
     def for_model(self, model: ConveyorModel, source: str = "") -> "Schedule":
-        """Check the schedule names exactly the model's drives; return it in running order."""
+        """Check the schedule names exactly the model's drives, none faster than the model's
+        running speed; return it in running order."""
         names = [d.name for d in model.drives_in_running_order()]
         given = {d.name: d for d in self.drives}
         unknown = [n for n in given if n not in names]
@@ -74,6 +117,7 @@ class Schedule(Strict):
             raise InputError(source, "drives", f"no profile for drive '{missing[0]}'")
         if len(given) != len(self.drives):
             raise InputError(source, "drives", "a drive is listed twice")
+        self.check_speeds(model, source)
         return self.model_copy(update={"drives": [given[n] for n in names]})
 
     @property
@@ -81,19 +125,39 @@ class Schedule(Strict):
         return max(d.Ts_s for d in self.drives)
 
 
+class _DuplicateKey(Exception):
+    pass
+
+
+def _no_duplicate_keys(pairs):
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateKey(key)
+        out[key] = value
+    return out
+
+
 def load_schedule(path: str | Path) -> Schedule:
-    """Read and validate a schedule JSON file."""
-    from seqopt.schema.load import validate
+    """Read and validate a schedule JSON file (read within the bounds of
+    :func:`seqopt.schema.load.read_input_text`, nested at most ``MAX_NESTING`` deep)."""
+    from seqopt.schema.load import nesting_error, read_input_text, validate
 
     p = Path(path)
+    text = read_input_text(p)
+    deep = nesting_error(text, toml=False)
+    if deep:
+        raise InputError(str(p), "", deep)
     try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(str(p), "", "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(str(p), "", f"cannot read file ({exc.__class__.__name__})") from None
+        data = json.loads(text, object_pairs_hook=_no_duplicate_keys)
     except json.JSONDecodeError as exc:
         raise InputError(str(p), "", f"malformed JSON: {exc}") from None
+    except RecursionError:
+        raise InputError(str(p), "", "arrays or objects nested too deeply") from None
+    except ValueError as exc:  # e.g. an integer of more digits than Python converts
+        raise InputError(str(p), "", f"malformed JSON: {exc}") from None
+    except _DuplicateKey as exc:
+        raise InputError(str(p), str(exc), "key given twice in one object") from None
     if not isinstance(data, dict):
         raise InputError(str(p), "", "a schedule is a JSON object")
     return validate(Schedule, data, str(p))
@@ -115,15 +179,34 @@ def schedule_of_breakpoints(model_name: str, drive_names, breakpoints_s, Ts_s: f
                             creep_speed_m_s: float, speed_m_s: float, shape: str,
                             strategy: str = "optimised") -> Schedule:
     """A schedule of computed breakpoints (rows T0, T1, T2, Tf in s per drive), rounded to
-    1 ms, the PLC's resolution, and made to hold the order T0 <= T1 <= T2 <= Tf <= Ts that
-    a solver imposes only up to its tolerance."""
+    :data:`~seqopt.schema.model.PLC_RESOLUTION_S` (1 ms, the PLC's resolution), and made
+    to hold the order T0 <= T1 <= T2 <= Tf <= Ts that a solver imposes only up to its
+    tolerance, with the ramp (when there is a creep speed) and the S-curve at least one
+    resolution step long, as :class:`DriveProfile` requires (T1 = T2, no creep hold, is
+    fine)."""
+    res = PLC_RESOLUTION_S
+    ramp = res if creep_speed_m_s > 0 else 0.0
+    curve = res if speed_m_s > creep_speed_m_s else 0.0
+
+    def r(x):
+        return round(float(x), _DIGITS)
+
+    def down(x):  # the resolution step at or before x (Ts need not be on the grid)
+        return r(math.floor(x / res + 1e-6) * res)
+
     drives = []
     for name, T in zip(drive_names, breakpoints_s):
-        T0, T1, T2, Tf = (round(float(x), 3) for x in T)
+        T0, T1, T2, Tf = (r(x) for x in T)
+        # forward: each breakpoint after the one before ...
         T0 = max(T0, 0.0)
-        T1 = max(T1, T0)
+        T1 = max(T1, r(T0 + ramp))
         T2 = max(T2, T1)
-        Tf = min(max(Tf, T2), Ts_s)
+        Tf = max(Tf, r(T2 + curve))
+        # ... and back from Ts, should that have pushed Tf past it
+        Tf = min(Tf, Ts_s)
+        T2 = min(T2, down(Tf - curve))
+        T1 = min(T1, T2)
+        T0 = max(min(T0, down(T1 - ramp)), 0.0)
         drives.append(DriveProfile(name=name, T0_s=T0, T1_s=T1, T2_s=T2, Tf_s=Tf, Ts_s=Ts_s,
                                    creep_speed_m_s=creep_speed_m_s, speed_m_s=speed_m_s,
                                    shape=shape))

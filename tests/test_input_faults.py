@@ -1,0 +1,536 @@
+"""A catalogue of bad input: model, problem and schedule files, and command-line flags.
+
+Every case runs the real command (``python -m seqopt.cli``) and must end with a non-zero
+exit, exactly one line on stderr naming the field or flag (or the file) and the reason,
+no traceback, and no output written. A few good inputs must still work.
+"""
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from seqopt.errors import InputError
+from seqopt.schema.load import MAX_INPUT_BYTES, MAX_NESTING, load_model, read_toml
+from seqopt.schema.model import PLC_RESOLUTION_S
+from seqopt.schema.problem import load_problem
+from seqopt.schema.schedule import DriveProfile, Schedule, load_schedule, schedule_of_breakpoints
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = Path(__file__).parent / "data"
+MODEL = DATA / "smoke_pouch_2drive.toml"      # two drives, D1 and D2, 5 m/s, 8 s start
+PROBLEM = DATA / "smoke_problem.toml"
+LONG = "x" * 300                               # longer than any file system's NAME_MAX
+
+
+def run(*args, cwd=None, timeout=120):
+    return subprocess.run([sys.executable, "-m", "seqopt.cli", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd, timeout=timeout)
+
+
+# ------------------------------------------------------------------------ input makers
+def profile(name, **kw):
+    d = {"name": name, "T0_s": 0.0, "T1_s": 1.0, "T2_s": 2.0, "Tf_s": 8.0, "Ts_s": 8.0,
+         "creep_speed_m_s": 0.5, "speed_m_s": 5.0, "shape": "harrison"}
+    return d | kw
+
+
+def schedule_text(d1=None, d2=None, drives=None) -> str:
+    if drives is None:
+        drives = [profile("D1", **(d1 or {})), profile("D2", **(d2 or {}))]
+    return json.dumps({"model": "smoke", "strategy": "custom", "drives": drives})
+
+
+def write(tmp, name, content) -> Path:
+    p = tmp / name
+    p.parent.mkdir(parents=True, exist_ok=True)
+    if isinstance(content, bytes):
+        p.write_bytes(content)
+    else:
+        p.write_text(content, encoding="utf-8")
+    return p
+
+
+def fifo(tmp, name="pipe.toml") -> Path:
+    p = tmp / name
+    os.mkfifo(p)
+    return p
+
+
+def model_with(old, new):
+    text = MODEL.read_text()
+    assert old in text, "test fixture out of date"
+    return text.replace(old, new, 1)
+
+
+def problem_with(old, new, model_ref=None):
+    text = PROBLEM.read_text()
+    assert old in text, "test fixture out of date"
+    text = text.replace(old, new, 1)
+    if model_ref is not None:
+        text = text.replace('model = "smoke_pouch_2drive.toml"', f'model = "{model_ref}"')
+    return text
+
+
+def problem_file(tmp, text, name="p.toml"):
+    """A problem beside a copy of the smoke model (so its relative model name resolves)."""
+    shutil.copy(MODEL, tmp / "smoke_pouch_2drive.toml")
+    return write(tmp, name, text)
+
+
+def problem_naming_bom_model(tmp):
+    write(tmp, "m.toml", BOM + MODEL.read_bytes())
+    return write(tmp, "p.toml", problem_with("[start]", "[start]", "m.toml"))
+
+
+DEEP_TOML = "a = " + "[" * 5000 + "]" * 5000 + "\n"
+DEEP_INLINE = "a = " + "{b = " * 100 + "1" + "}" * 100 + "\n"
+BIG_INT = "a = " + "1" * 5000 + "\n"
+BOM = b"\xef\xbb\xbf"
+
+# Each case: (id, argv builder (tmp -> argv), words that must appear on the line).
+# A builder may write input files into tmp; outputs go to tmp/out (folder) or tmp/out.csv.
+
+
+def sim(model, *extra):
+    return ["simulate", model, "--elements", 8, *extra]
+
+
+def sim_schedule(tmp, text, name="s.json"):
+    return sim(MODEL, "--schedule", write(tmp, name, text), "--out", tmp / "out")
+
+
+def export(tmp, text, *extra, name="s.json"):
+    return ["export", write(tmp, name, text), "--format", "csv", "--dt", "0.5",
+            "-o", tmp / "out.csv", *extra]
+
+
+def compare(tmp, problem, *extra):
+    return ["compare", problem, "--strategies", "concurrent", "--elements", 8, "--quiet",
+            "--out", tmp / "out", *extra]
+
+
+MODEL_CASES = [
+    # 1. a path that is not there is never replaced by the built-in of the same name
+    ("model-missing-dir-builtin-name", lambda t: ["static", t / "nodir" / "robinson2016_pouch_1km.toml"],
+     ["robinson2016_pouch_1km.toml", "file not found"]),
+    ("model-missing-dir-builtin-stem", lambda t: ["static", t / "nodir" / "robinson2016_pouch_1km"],
+     ["file not found"]),
+    ("model-missing-relative-builtin-name", lambda t: ["static", "sub/robinson2016_site_64m.toml"],
+     ["sub/robinson2016_site_64m.toml", "file not found"]),
+    ("model-missing-dot-builtin-name", lambda t: ["static", "./robinson2016_site_64m.toml"],
+     ["file not found"]),
+    ("model-missing-absolute", lambda t: ["static", "/nonexistent/robinson2016_site_64m.toml"],
+     ["file not found"]),
+    ("model-missing-simulate", lambda t: sim(t / "nodir" / "robinson2016_pouch_1km.toml",
+                                             "--out", t / "out"),
+     ["file not found"]),
+    ("model-missing-export", lambda t: export(t, schedule_text(), "--units", "rpm", "--model",
+                                              t / "nodir" / "robinson2016_pouch_1km.toml"),
+     ["file not found"]),
+    ("model-bare-unknown", lambda t: ["static", "no_such_model"],
+     ["no_such_model", "file not found", "models/"]),
+    # 2. byte-order mark
+    ("model-bom", lambda t: ["static", write(t, "m.toml", BOM + MODEL.read_bytes())],
+     ["m.toml", "byte-order mark"]),
+    # 3. bounded reading
+    ("model-deep-arrays", lambda t: ["static", write(t, "m.toml", DEEP_TOML)],
+     ["m.toml", f"nested more than {MAX_NESTING} deep"]),
+    ("model-deep-inline-tables", lambda t: ["static", write(t, "m.toml", DEEP_INLINE)],
+     ["m.toml", "nested more than"]),
+    ("model-dev-zero", lambda t: ["static", "/dev/zero"], ["/dev/zero", "not a regular file"]),
+    ("model-fifo", lambda t: ["static", fifo(t)], ["pipe.toml", "FIFO"]),
+    ("model-directory", lambda t: ["static", t], ["directory"]),
+    ("model-long-name-bare", lambda t: ["static", LONG + ".toml"], ["file name too long"]),
+    ("model-long-name-dir", lambda t: ["static", t / (LONG + ".toml")], ["file name too long"]),
+    ("model-too-large", lambda t: ["static", write(t, "m.toml", "#" * (MAX_INPUT_BYTES + 10))],
+     ["m.toml", "too large"]),
+    ("model-not-utf8", lambda t: ["static", write(t, "m.toml", b"# caf\xe9\n")],
+     ["m.toml", "not UTF-8"]),
+    ("model-huge-integer", lambda t: ["static", write(t, "m.toml", BIG_INT)],
+     ["m.toml", "malformed TOML"]),
+    # 6. the reference start's ramp and S-curve take time
+    ("model-reference-ramp-zero",
+     lambda t: ["static", write(t, "m.toml", model_with("ramp_s = 1.0", "ramp_s = 0.0"))],
+     ["reference_start", "ramp_s", "0.001"]),
+    ("model-reference-s-curve-tiny",
+     lambda t: ["static", write(t, "m.toml", model_with("s_curve_s = 6.0", "s_curve_s = 1e-5"))],
+     ["reference_start.s_curve_s", "0.001"]),
+]
+
+PROBLEM_CASES = [
+    ("problem-model-missing-dir",
+     lambda t: compare(t, problem_file(t, problem_with("[start]", "[start]",
+                                                       "nodir/smoke_pouch_2drive.toml"))),
+     ["p.toml", "model", "not found"]),
+    ("problem-model-missing-dir-builtin-name",
+     lambda t: compare(t, problem_file(t, problem_with("[start]", "[start]",
+                                                       "../nope/robinson2016_pouch_1km.toml"))),
+     ["model", "not found"]),
+    ("problem-model-missing-absolute-builtin-name",
+     lambda t: compare(t, problem_file(t, problem_with("[start]", "[start]",
+                                                       "/nonexistent/robinson2016_pouch_1km"))),
+     ["model", "not found"]),
+    ("problem-model-bare-unknown",
+     lambda t: compare(t, problem_file(t, problem_with("[start]", "[start]", "no_such_model"))),
+     ["model", "'no_such_model' not found"]),
+    ("problem-missing-dir-builtin-name",
+     lambda t: compare(t, t / "nodir" / "robinson2016_pouch_1km.toml"), ["file not found"]),
+    ("problem-missing-optimise",
+     lambda t: ["optimise", t / "nodir" / "robinson2016_pouch_1km.toml", "--out", t / "out"],
+     ["file not found"]),
+    ("problem-bom", lambda t: compare(t, write(t, "p.toml", BOM + PROBLEM.read_bytes())),
+     ["p.toml", "byte-order mark"]),
+    ("problem-deep", lambda t: compare(t, write(t, "p.toml", DEEP_TOML)), ["nested more than"]),
+    ("problem-fifo", lambda t: compare(t, fifo(t, "p.toml")), ["FIFO"]),
+    ("problem-dev-zero", lambda t: compare(t, "/dev/zero"), ["not a regular file"]),
+    ("problem-directory", lambda t: compare(t, t), ["directory"]),
+    ("problem-long-name", lambda t: compare(t, t / (LONG + ".toml")), ["file name too long"]),
+    ("problem-model-file-bom", lambda t: compare(t, problem_naming_bom_model(t)),
+     ["m.toml", "byte-order mark"]),
+    ("problem-speed-above-model",
+     lambda t: compare(t, problem_file(t, problem_with("speed_m_s = 5.0", "speed_m_s = 40.0"))),
+     ["start.speed_m_s", "exceeds the running speed"]),
+    ("problem-min-ramp-below-resolution",
+     lambda t: compare(t, problem_file(t, problem_with("min_ramp_s = 0.5", "min_ramp_s = 1e-5"))),
+     ["decision.min_ramp_s", "0.001"]),
+    ("problem-elements-too-many",
+     lambda t: compare(t, problem_file(t, problem_with("[start]", "elements = 50000\n\n[start]"))),
+     ["elements", "20000"]),
+]
+
+SCHEDULE_CASES = [
+    # 5. speeds above the model's, duplicate drives
+    ("schedule-speed-above-model-simulate",
+     lambda t: sim_schedule(t, schedule_text({"speed_m_s": 40.0})),
+     ["drives[0].speed_m_s", "40.0 m/s exceeds the running speed"]),
+    ("schedule-speed-above-model-export",
+     lambda t: export(t, schedule_text(None, {"speed_m_s": 40.0}), "--model", MODEL),
+     ["drives[1].speed_m_s", "exceeds the running speed"]),
+    ("schedule-speed-above-model-export-rpm",
+     lambda t: export(t, schedule_text({"speed_m_s": 5.5}), "--units", "rpm", "--model", MODEL),
+     ["drives[0].speed_m_s", "exceeds"]),
+    ("schedule-speed-above-model-compare",
+     lambda t: compare(t, PROBLEM, "--schedule",
+                       write(t, "s.json", schedule_text({"speed_m_s": 40.0}))),
+     ["drives[0].speed_m_s"]),
+    ("schedule-duplicate-drive-simulate",
+     lambda t: sim_schedule(t, schedule_text(drives=[profile("D1"), profile("D1")])),
+     ["drives", "'D1' is listed twice"]),
+    ("schedule-duplicate-drive-export",
+     lambda t: export(t, schedule_text(drives=[profile("D1"), profile("D2"), profile("D1")])),
+     ["drives", "'D1' is listed twice"]),
+    # 6. zero-length ramp and S-curve
+    ("schedule-ramp-zero-simulate",
+     lambda t: sim_schedule(t, schedule_text({"T1_s": 0.0})),
+     ["drives[0]", "'D1'", "T1_s", "0.001"]),
+    ("schedule-ramp-zero-export",
+     lambda t: export(t, schedule_text(None, {"T0_s": 1.0, "T1_s": 1.0})),
+     ["drives[1]", "'D2'", "T1_s", "0.001"]),
+    ("schedule-ramp-below-resolution",
+     lambda t: export(t, schedule_text({"T0_s": 0.5, "T1_s": 0.5004})),
+     ["drives[0]", "T1_s", "0.001"]),
+    ("schedule-s-curve-zero-simulate",
+     lambda t: sim_schedule(t, schedule_text({"T2_s": 8.0})),
+     ["drives[0]", "Tf_s", "S-curve", "0.001"]),
+    ("schedule-s-curve-zero-export",
+     lambda t: export(t, schedule_text(None, {"T2_s": 5.0, "Tf_s": 5.0})),
+     ["drives[1]", "'D2'", "Tf_s", "S-curve"]),
+    ("schedule-s-curve-zero-no-creep",
+     lambda t: export(t, schedule_text({"creep_speed_m_s": 0.0, "T1_s": 3.0, "T2_s": 3.0,
+                                        "Tf_s": 3.0})),
+     ["drives[0]", "Tf_s", "S-curve"]),
+    # 2, 3. encoding and bounds of the JSON file
+    ("schedule-bom", lambda t: export(t, BOM + schedule_text().encode()),
+     ["s.json", "byte-order mark"]),
+    ("schedule-deep", lambda t: export(t, "[" * 100000 + "]" * 100000),
+     ["s.json", "nested more than"]),
+    ("schedule-deep-objects", lambda t: export(t, '{"a": ' * 1000 + "1" + "}" * 1000),
+     ["s.json", "nested more than"]),
+    ("schedule-deep-simulate",
+     lambda t: sim_schedule(t, '{"drives": ' + "[" * 50000 + "]" * 50000 + "}"),
+     ["nested more than"]),
+    ("schedule-duplicate-key",
+     lambda t: export(t, '{"drives": [], "drives": []}'), ["drives", "twice"]),
+    ("schedule-huge-integer", lambda t: export(t, '{"objective_value": ' + "1" * 5000 + "}"),
+     ["malformed JSON"]),
+    ("schedule-too-large", lambda t: export(t, " " * (MAX_INPUT_BYTES + 1)), ["too large"]),
+    ("schedule-dev-zero",
+     lambda t: ["export", "/dev/zero", "--format", "csv", "--dt", "1", "-o", t / "out.csv"],
+     ["/dev/zero", "not a regular file"]),
+    ("schedule-fifo",
+     lambda t: sim(MODEL, "--schedule", fifo(t, "s.json"), "--out", t / "out"), ["FIFO"]),
+    ("schedule-directory",
+     lambda t: ["export", t, "--format", "csv", "--dt", "1", "-o", t / "out.csv"],
+     ["directory"]),
+    ("schedule-long-name",
+     lambda t: ["export", t / (LONG + ".json"), "--format", "csv", "--dt", "1", "-o",
+                t / "out.csv"], ["file name too long"]),
+    ("schedule-missing",
+     lambda t: sim(MODEL, "--schedule", t / "nope.json", "--out", t / "out"),
+     ["nope.json", "file not found"]),
+]
+
+FLAG_CASES = [
+    # 4. numeric flags, by the schema's bounds
+    ("settle-nan", lambda t: sim(MODEL, "--settle-s", "nan", "--out", t / "out"),
+     ["--settle-s", "finite"]),
+    ("settle-inf", lambda t: sim(MODEL, "--settle-s", "inf", "--out", t / "out"),
+     ["--settle-s", "finite"]),
+    ("settle-negative", lambda t: sim(MODEL, "--settle-s", "-1", "--out", t / "out"),
+     ["--settle-s", "greater than or equal to 0"]),
+    ("settle-huge", lambda t: sim(MODEL, "--settle-s", "1e9", "--out", t / "out"),
+     ["--settle-s", "less than or equal to 600"]),
+    ("at-nan", lambda t: sim(MODEL, "--event", "estop", "--at", "nan", "--out", t / "out"),
+     ["--at", "finite"]),
+    ("at-inf", lambda t: sim(MODEL, "--event", "stop", "--at", "inf", "--out", t / "out"),
+     ["--at", "finite"]),
+    ("at-negative", lambda t: sim(MODEL, "--event", "estop", "--at", "-1", "--out", t / "out"),
+     ["--at", "greater than or equal to 0"]),
+    ("at-huge", lambda t: sim(MODEL, "--event", "estop", "--at", "1e300", "--out", t / "out"),
+     ["--at", "less than or equal to"]),
+    ("at-after-longest-settle",
+     lambda t: sim(MODEL, "--event", "estop", "--at", "5000", "--out", t / "out"),
+     ["--at", "after the start ends"]),
+    ("at-with-start", lambda t: sim(MODEL, "--event", "start", "--at", "3", "--out", t / "out"),
+     ["--at", "stop, estop or abort"]),
+    ("duration-nan",
+     lambda t: ["schedule", MODEL, "--strategy", "concurrent", "--duration-s", "nan", "--json"],
+     ["--duration-s", "finite"]),
+    ("duration-inf",
+     lambda t: ["schedule", MODEL, "--strategy", "concurrent", "--duration-s", "inf"],
+     ["--duration-s", "finite"]),
+    ("duration-zero",
+     lambda t: ["schedule", MODEL, "--strategy", "concurrent", "--duration-s", "0"],
+     ["--duration-s", "greater than 0"]),
+    ("duration-negative",
+     lambda t: ["schedule", MODEL, "--strategy", "concurrent", "--duration-s", "-5"],
+     ["--duration-s"]),
+    ("duration-huge",
+     lambda t: ["schedule", MODEL, "--strategy", "concurrent", "--duration-s", "1e300"],
+     ["--duration-s", "less than or equal to 3600"]),
+    ("duration-no-s-curve",  # the smoke model's ramp and creep end at 2 s
+     lambda t: ["schedule", MODEL, "--strategy", "concurrent", "--duration-s", "2.0004"],
+     ["duration_s", "no time for the S-curve"]),
+    ("elements-too-many-static", lambda t: ["static", MODEL, "--elements", "50000"],
+     ["--elements", "less than or equal to 20000"]),
+    ("elements-too-few-static", lambda t: ["static", MODEL, "--elements", "3"],
+     ["--elements", "greater than or equal to 4"]),
+    ("elements-negative-delays", lambda t: ["delays", MODEL, "--elements", "-8"],
+     ["--elements"]),
+    ("elements-too-many-simulate",
+     lambda t: ["simulate", MODEL, "--elements", "10000000", "--out", t / "out"],
+     ["--elements", "20000"]),
+    ("elements-too-many-schedule",
+     lambda t: ["schedule", MODEL, "--strategy", "sequenced-accel", "--elements", "10000000"],
+     ["--elements", "20000"]),
+    ("elements-too-many-compare",
+     lambda t: ["compare", PROBLEM, "--elements", "50000", "--out", t / "out"],
+     ["--elements", "20000"]),
+    ("elements-too-many-optimise",
+     lambda t: ["optimise", PROBLEM, "--elements", "50000", "--out", t / "out"],
+     ["--elements", "20000"]),
+    # 5. delays: one per drive (less the last), finite, not negative
+    ("delays-too-many-schedule",
+     lambda t: ["schedule", MODEL, "--strategy", "sequenced-accel", "--delays", "0.5,0.5,0.5"],
+     ["--delays", "3 value(s) for the 2 drives"]),
+    ("delays-none-schedule",
+     lambda t: ["schedule", MODEL, "--strategy", "sequenced-breakaway", "--delays", ","],
+     ["--delays", "0 value(s)"]),
+    ("delays-too-many-simulate",
+     lambda t: sim(MODEL, "--strategy", "sequenced-accel", "--delays", "0.1,0.2,0.3,0.4",
+                   "--out", t / "out"),
+     ["--delays", "4 value(s)"]),
+    ("delays-too-many-compare",
+     lambda t: ["compare", PROBLEM, "--delays", "0.1,0.2,0.3", "--elements", 8,
+                "--out", t / "out"],
+     ["--delays", "3 value(s)"]),
+    ("delays-nan",
+     lambda t: ["schedule", MODEL, "--strategy", "sequenced-accel", "--delays", "nan"],
+     ["--delays", "finite"]),
+    ("delays-inf",
+     lambda t: ["schedule", MODEL, "--strategy", "sequenced-accel", "--delays", "inf"],
+     ["--delays", "finite"]),
+    ("delays-negative",
+     lambda t: ["schedule", MODEL, "--strategy", "sequenced-accel", "--delays=-1"],
+     ["--delays", "greater than or equal to 0"]),
+    ("delays-huge",
+     lambda t: ["schedule", MODEL, "--strategy", "sequenced-accel", "--delays", "1e300"],
+     ["--delays", "less than or equal to"]),
+    ("delays-not-numbers",
+     lambda t: ["schedule", MODEL, "--strategy", "sequenced-accel", "--delays", "a,b"],
+     ["--delays", "not a comma-separated list"]),
+    # sample step and timeout
+    ("dt-subnormal", lambda t: ["export", write(t, "s.json", schedule_text()), "--format", "csv",
+                                "--dt", "5e-324", "-o", t / "out.csv"],
+     ["--dt", "more than 100000 samples"]),
+    ("dt-inf", lambda t: ["export", write(t, "s.json", schedule_text()), "--format", "csv",
+                          "--dt", "inf", "-o", t / "out.csv"], ["--dt", "finite"]),
+    ("timeout-inf", lambda t: ["push", write(t, "s.json", schedule_text()), "--dt", "1",
+                               "--endpoint", "opc.tcp://127.0.0.1:9", "--node", "ns=2;s=a",
+                               "--node", "ns=2;s=b", "--timeout", "inf"],
+     ["--timeout", "at most"]),
+    ("timeout-nan", lambda t: ["push", write(t, "s.json", schedule_text()), "--dt", "1",
+                               "--endpoint", "opc.tcp://127.0.0.1:9", "--node", "ns=2;s=a",
+                               "--node", "ns=2;s=b", "--timeout", "nan"],
+     ["--timeout", "positive"]),
+    ("timeout-huge", lambda t: ["push", write(t, "s.json", schedule_text()), "--dt", "1",
+                                "--endpoint", "opc.tcp://127.0.0.1:9", "--node", "ns=2;s=a",
+                                "--node", "ns=2;s=b", "--timeout", "1e12"],
+     ["--timeout", "at most"]),
+    # output folders that cannot be
+    ("out-is-a-file",
+     lambda t: sim(MODEL, "--out", write(t, "out", "not a folder")), ["--out", "not a folder"]),
+    ("out-name-too-long", lambda t: sim(MODEL, "--out", t / LONG), ["--out", "too long"]),
+    ("out-name-too-long-compare",
+     lambda t: ["compare", PROBLEM, "--elements", 8, "--out", t / LONG], ["--out", "too long"]),
+]
+
+CASES = MODEL_CASES + PROBLEM_CASES + SCHEDULE_CASES + FLAG_CASES
+
+
+def _tree(folder: Path) -> set:
+    return {(str(p.relative_to(folder)), p.is_dir()) for p in folder.rglob("*")}
+
+
+@pytest.mark.parametrize("make, words", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
+def test_bad_input_is_one_line_and_writes_nothing(tmp_path, make, words):
+    argv = make(tmp_path)
+    before = _tree(tmp_path)
+    r = run(*argv, cwd=tmp_path)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode != 0, (r.stdout, r.stderr)
+    assert "Traceback" not in r.stderr, r.stderr
+    assert len(lines) == 1, r.stderr
+    assert lines[0].startswith("seqopt: error: "), r.stderr
+    for w in words:
+        assert w in lines[0], f"{w!r} not in: {lines[0]}"
+    assert r.stdout == ""
+    assert _tree(tmp_path) == before, "an output was written"
+
+
+def test_catalogue_size():
+    assert len(CASES) >= 60
+    assert len({c[0] for c in CASES}) == len(CASES)
+
+
+# ----------------------------------------------------------------------- good input
+def test_bare_builtin_names_still_load(tmp_path):
+    for name in ("robinson2016_site_64m", "robinson2016_site_64m.toml"):
+        r = run("static", name, "--json", cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        assert json.loads(r.stdout)["model"].startswith("Robinson 2016 site")
+    assert load_problem("robinson2016_pouch_1km").model.meta.name.startswith("Robinson 2016")
+
+
+def test_relative_paths_that_exist_load(tmp_path):
+    shutil.copy(MODEL, tmp_path / "m.toml")
+    (tmp_path / "sub").mkdir()
+    shutil.copy(MODEL, tmp_path / "sub" / "robinson2016_pouch_1km.toml")
+    for arg in ("m.toml", "./m.toml", "sub/robinson2016_pouch_1km.toml"):
+        r = run("static", arg, "--elements", 8, "--json", cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        # the file given, not the built-in model of the same name
+        assert json.loads(r.stdout)["model"].startswith("smoke test"), arg
+
+
+def test_problem_model_references_that_exist(tmp_path):
+    # beside the problem (the test data), in a folder relative to it, absolute, built-in
+    assert load_problem(PROBLEM).model.meta.name.startswith("smoke test")
+    (tmp_path / "models").mkdir()
+    shutil.copy(MODEL, tmp_path / "models" / "smoke.toml")
+    for ref in ("models/smoke.toml", (tmp_path / "models" / "smoke.toml").as_posix()):
+        p = write(tmp_path, "p.toml", problem_with("[start]", "[start]", ref))
+        assert load_problem(p).model.meta.name.startswith("smoke test"), ref
+    text = problem_with("speed_m_s = 5.0", "speed_m_s = 2.0", "robinson2016_site_64m")
+    text = text.replace("min_tension_N = 20000.0", "").replace("max_tension_N = 200000.0", "")
+    text = text.replace("creep_speed_m_s = 0.5", "creep_speed_m_s = 0.0")
+    text = text.replace("takeup_margin_m = 0.5", "takeup_margin_m = 0.0")
+    lp = load_problem(write(tmp_path, "p.toml", text))
+    assert lp.model.meta.name.startswith("Robinson 2016 site")
+
+
+def test_sequenced_schedules_take_the_delays_seqopt_delays_lists(tmp_path):
+    for delays in ("0.5", "0.5,0.6"):  # D1->D2, and with D2->D1 as `seqopt delays` lists
+        r = run("schedule", MODEL, "--strategy", "sequenced-accel", "--delays", delays, "--json")
+        assert r.returncode == 0, r.stderr
+        sched = json.loads(r.stdout)
+        assert all(math.isfinite(d["Tf_s"]) for d in sched["drives"])
+
+
+def test_schedule_at_the_model_speed_without_creep_exports(tmp_path):
+    # no creep speed: T0 = T1 = T2 is a plain S-curve start, fine
+    s = write(tmp_path, "s.json", schedule_text({"creep_speed_m_s": 0.0, "T1_s": 0.0,
+                                                 "T2_s": 0.0},
+                                                {"T1_s": 2.0, "T2_s": 2.0}))
+    out = tmp_path / "out.csv"
+    r = run("export", s, "--format", "csv", "--dt", "0.5", "--model", MODEL, "-o", out)
+    assert r.returncode == 0, r.stderr
+    last = out.read_text().splitlines()[-1].split(",")
+    assert [float(v) for v in last[1:]] == [5.0, 5.0]
+
+
+def test_estop_at_a_valid_time_still_runs(tmp_path):
+    out = tmp_path / "run"
+    r = run("simulate", MODEL, "--elements", 8, "--event", "estop", "--at", "6",
+            "--settle-s", "1", "--out", out, "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert (out / "metrics.json").exists()
+
+
+# ------------------------------------------------------------- in-process contracts
+def test_optimiser_breakpoints_always_make_a_valid_schedule():
+    """What the optimiser hands over (through schedule_of_breakpoints) passes the schema,
+    even where a solver's tolerance collapses a ramp or S-curve: T1 = T2 (no creep hold)
+    stays, a ramp (with creep) and an S-curve get at least PLC_RESOLUTION_S."""
+    rng = np.random.default_rng(1)
+    rows = [[0.0, 0.0, 0.0, 0.0], [1.0, 1.0004, 1.0004, 1.0009], [0.2, 2.2, 2.2, 7.99999],
+            [7.9999, 8.0, 8.0, 8.0], [-1e-9, 0.5, 0.5, 8.0 + 1e-9]]
+    rows += rng.uniform(0, 8, (50, 4)).tolist()
+    for vc in (0.0, 0.5):
+        for Ts in (8.0, 7.9995):
+            rows_sorted = [sorted(r) for r in rows]
+            sched = schedule_of_breakpoints("m", [f"D{i}" for i in range(len(rows))],
+                                            np.clip(rows_sorted, 0, Ts), Ts, vc, 5.0,
+                                            "harrison")
+            for d in sched.drives:
+                assert d.T0_s <= d.T1_s <= d.T2_s <= d.Tf_s <= d.Ts_s
+                assert d.Tf_s - d.T2_s >= PLC_RESOLUTION_S - 1e-9
+                if vc > 0:
+                    assert d.T1_s - d.T0_s >= PLC_RESOLUTION_S - 1e-9
+    # no creep hold: T1 = T2 is kept as it is
+    d = schedule_of_breakpoints("m", ["D1"], [[0.2, 2.2, 2.2, 7.0]], 8.0, 0.5, 5.0,
+                                "harrison").drives[0]
+    assert (d.T0_s, d.T1_s, d.T2_s, d.Tf_s) == (0.2, 2.2, 2.2, 7.0)
+
+
+def test_schema_refusals_in_process():
+    with pytest.raises(ValueError, match="listed twice"):
+        Schedule(drives=[DriveProfile(**profile("D1")), DriveProfile(**profile("D1"))])
+    with pytest.raises(ValueError, match="ramp"):
+        DriveProfile(**profile("D1", T1_s=0.0))
+    with pytest.raises(ValueError, match="S-curve"):
+        DriveProfile(**profile("D1", T2_s=8.0))
+    DriveProfile(**profile("D1", T1_s=2.0))  # T1 = T2: no creep hold, fine
+    sched = Schedule(drives=[DriveProfile(**profile("D1", speed_m_s=40.0)),
+                             DriveProfile(**profile("D2"))])
+    with pytest.raises(InputError) as exc:
+        sched.for_model(load_model(MODEL))
+    assert exc.value.field == "drives[0].speed_m_s"
+
+
+def test_brackets_in_strings_and_comments_are_not_nesting(tmp_path):
+    deep = "[" * (MAX_NESTING + 5)
+    text = MODEL.read_text().replace(
+        'source = "', f"# {deep}\nsource = '{deep}' \n#", 1)
+    p = write(tmp_path, "m.toml", text)
+    assert read_toml(p)["meta"]["source"] == deep
+    s = write(tmp_path, "s.json", json.dumps({"model": deep + '\\"' + "{" * 40,
+                                              "drives": [profile("D1")]}))
+    assert load_schedule(s).model.startswith(deep)
