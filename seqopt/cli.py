@@ -127,25 +127,50 @@ def _schedule_for(model, args):
 
 
 def _check_out_dir(path: str, flag: str = "--out") -> None:
-    """Refuse an output folder that cannot be one (a file, a name too long) before any
-    computation."""
-    import errno
-    import os
-    import stat
+    """Refuse, before any computation, an output folder the outputs could not be written
+    to (see :func:`seqopt.io.check_out_dir`)."""
+    from seqopt.io import check_out_dir
 
-    from seqopt.errors import InputError
+    check_out_dir(path, flag)
 
+
+# peak resident memory per element, bytes, measured with /usr/bin/time on the 2-drive smoke
+# model: simulate 60 MB + 177 kB per element (100 to 1600 elements); optimise 185 MB + 1.7
+# MB per element (8 to 32); compare keeps every run, so twice simulate's
+_MEMORY_PER_ELEMENT = {"simulate": 200e3, "compare": 400e3, "optimise": 2e6}
+
+
+def _available_memory_bytes() -> float | None:
+    """MemAvailable of /proc/meminfo, bytes (None where it cannot be read)."""
     try:
-        mode = os.stat(path).st_mode
-    except OSError as exc:
-        if exc.errno == errno.ENOENT:
-            return  # made when the outputs are written
-        raise InputError(path, flag, f"cannot use as the output folder "
-                                     f"({exc.strerror or exc.__class__.__name__})") from None
-    except ValueError:
-        raise InputError(repr(path), flag, "not a valid folder name") from None
-    if not stat.S_ISDIR(mode):
-        raise InputError(path, flag, "exists and is not a folder")
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def _check_memory(args, model, elements: int | None, command: str) -> None:
+    """Refuse, before the mesh is built, a mesh whose estimated memory (elements times the
+    command's measured cost per element) exceeds ``--memory-fraction`` of the memory
+    available now."""
+    from seqopt.errors import InputError
+    from seqopt.model.mesh import element_count
+
+    n = element_count(model, elements)
+    available = _available_memory_bytes()
+    fraction = getattr(args, "memory_fraction", None)
+    if available is None or fraction is None:
+        return
+    need = n * _MEMORY_PER_ELEMENT[command]
+    if need > fraction * available:
+        flag = "--elements" if elements is not None else "discretisation"
+        raise InputError("", flag, f"{n} elements need about {need / 2**30:.3g} GiB for "
+                                   f"'{command}', more than {fraction:g} of the "
+                                   f"{available / 2**30:.3g} GiB available "
+                                   f"(--memory-fraction)")
 
 
 def _check_at(args, schedule) -> None:
@@ -173,19 +198,22 @@ def _cmd_simulate(args) -> int:
     from seqopt.schema import load_model
     from seqopt.simulate import save_result, simulate
 
-    from seqopt.errors import InputError
+    from seqopt.io import cannot_write
 
     t0 = time.perf_counter()
+    if args.strategy is None:
+        args.strategy = "concurrent"
     _check_out_dir(args.out)
     model = load_model(args.model)
     schedule = _schedule_for(model, args)
     _check_at(args, schedule)
+    _check_memory(args, model, args.elements, "simulate")
     result = simulate(model, schedule, args.loading, args.event, args.at, args.elements,
                       args.settle_s)
     try:
         save_result(result, args.out, wall_time_s=lambda: time.perf_counter() - t0 + _IMPORT_S)
     except OSError as exc:
-        raise InputError(args.out, "--out", f"cannot write ({exc.strerror or exc})") from None
+        raise cannot_write(args.out, exc) from None
     met = result.metrics()
     if not args.quiet:
         print(f"{met['model']}: {met['event']} '{met['strategy']}', loading '{met['loading']}', "
@@ -207,6 +235,7 @@ def _cmd_delays(args) -> int:
     from seqopt.strategies import wave_delays
 
     model = load_model(args.model)
+    _check_memory(args, model, args.elements, "simulate")  # a static state: less than this
     delays = wave_delays(model, args.loading, args.elements)
     if args.json:
         print(json.dumps({"model": model.meta.name, "loading": args.loading,
@@ -223,6 +252,7 @@ def _cmd_schedule(args) -> int:
     from seqopt.strategies import make_schedule
 
     model = load_model(args.model)
+    _check_memory(args, model, args.elements, "simulate")  # delays from a static state
     sched = make_schedule(model, args.strategy, _parse_delays(args.delays, model),
                           args.duration_s, args.elements)
     if args.json:
@@ -255,16 +285,16 @@ def _sampled_tables(args):
 
 
 def _cmd_export(args) -> int:
-    from seqopt.errors import InputError
     from seqopt.export import render
-    from seqopt.io import write_text_atomic
+    from seqopt.io import cannot_write, check_out_file, write_file
 
+    check_out_file(args.output, "-o")
     sampled = _sampled_tables(args)
     text = render(sampled, args.format)
     try:
-        write_text_atomic(args.output, text)
+        write_file(args.output, text.encode("utf-8"), "-o")
     except OSError as exc:
-        raise InputError(args.output, "-o", f"cannot write ({exc.strerror or exc})") from None
+        raise cannot_write(args.output, exc, "-o") from None
     err = max(t.max_error for t in sampled.tables)
     print(f"{args.output}: {args.format}, {len(sampled.tables)} drive(s) x "
           f"{sampled.n_steps + 1} samples at {sampled.dt_s:g} s in {sampled.unit}; "
@@ -295,8 +325,8 @@ def _add_table_args(p):
 
 
 def _cmd_compare(args) -> int:
-    from seqopt.errors import InputError
-    from seqopt.report import compare, write_report
+    from seqopt.io import cannot_write, write_set
+    from seqopt.report import compare, render_report
     from seqopt.schema.problem import load_problem
 
     _check_out_dir(args.out)
@@ -304,12 +334,13 @@ def _cmd_compare(args) -> int:
     if args.strategies is not None:
         names = [n.strip() for n in args.strategies.split(",") if n.strip()]
     lp = load_problem(args.problem)
+    _check_memory(args, lp.model, args.elements or lp.problem.elements, "compare")
     comp = compare(lp, names, args.schedule, args.elements, _parse_delays(args.delays, lp.model),
                    progress=not args.quiet)
     try:
-        written = write_report(comp, args.out)
+        written = write_set(args.out, render_report(comp))
     except OSError as exc:
-        raise InputError(args.out, "--out", f"cannot write ({exc.strerror or exc})") from None
+        raise cannot_write(args.out, exc) from None
     if not args.quiet:
         for note in comp.notes:
             print(f"note: {note}")
@@ -372,6 +403,7 @@ def _parse_solver_options(items: list[str], lp):
 
 def _cmd_optimise(args) -> int:
     from seqopt.errors import ComputationError, InputError
+    from seqopt.io import cannot_write
     from seqopt.optimise.output import write_outputs
     from seqopt.optimise.solve import optimise
     from seqopt.schema.load import validate
@@ -390,6 +422,7 @@ def _cmd_optimise(args) -> int:
         lp.problem = lp.problem.model_copy(update={"objective": validate(Objective, full,
                                                                          "--objective")})
     options = _parse_solver_options(args.solver, lp)
+    _check_memory(args, lp.model, args.elements or lp.problem.elements, "optimise")
     progress, stop = _ipopt_progress(args.quiet)
     try:
         res = optimise(lp, args.elements, options=options, progress=progress,
@@ -399,7 +432,7 @@ def _cmd_optimise(args) -> int:
     try:
         write_outputs(lp, res, args.out, elements=args.elements, progress=not args.quiet)
     except OSError as exc:
-        raise InputError(args.out, "--out", f"cannot write ({exc.strerror or exc})") from None
+        raise cannot_write(args.out, exc) from None
     v = res.verification
     if not args.quiet:
         print(f"optimised {lp.model.meta.name}: objective {res.objective_value:.5g}, "
@@ -436,10 +469,42 @@ def _ipopt_progress(quiet: bool):
     return report, status.stop
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (``seqopt: error: ...``), as the
+    commands' own are."""
+
+    def error(self, message):
+        cmd = self.prog.split(" ", 1)[1] if " " in self.prog else ""
+        where = f"{cmd}: " if cmd else ""
+        text = " ".join(f"{where}{message}".split())
+        print(f"seqopt: error: {text} (see '{self.prog} --help')", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _fraction(text: str) -> float:
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not (math.isfinite(value) and 0 < value <= 1):
+        raise argparse.ArgumentTypeError(f"{text} is not a fraction in (0, 1]")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="seqopt",
-        description="Start-up schedules for belt conveyors with several drives (after Robinson 2016).")
+        description="Start-up schedules for belt conveyors with several drives (after Robinson 2016).",
+        epilog="Exit status: 0 done; 2 bad input (one line on stderr, nothing written); 3 a "
+               "computation that failed; 130 interrupted by SIGINT (Ctrl-C), 143 by SIGTERM "
+               "(128 + the signal's number, as a shell reports a process the signal "
+               "ended): one line on stderr and no output written.")
+    p.add_argument("--memory-fraction", type=_fraction, default=0.8, dest="memory_fraction",
+                   help="refuse a mesh (simulate, compare, optimise) whose estimated memory "
+                        "exceeds this fraction of the memory available (MemAvailable of "
+                        "/proc/meminfo); default 0.8")
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("static", help="steady running tensions and drive traction demand")
@@ -455,7 +520,10 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("simulate", help="forward-simulate a start, stop, e-stop or aborted start")
     _add_model_arg(s)
     g = s.add_mutually_exclusive_group()
-    g.add_argument("--strategy", choices=strategies, default="concurrent")
+    # no default here: argparse would take an explicit "--strategy concurrent" for the
+    # default and let it pass beside --schedule; _cmd_simulate fills it in
+    g.add_argument("--strategy", choices=strategies, default=None,
+                   help="start strategy (default concurrent)")
     g.add_argument("--schedule", help="schedule JSON file (seqopt schedule --json)")
     s.add_argument("--delays", help="wave delays in running order for sequenced strategies, s")
     s.add_argument("--loading", default="full", help="loading case (default full)")
@@ -532,19 +600,44 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run a command; returns the exit status (see the parser's epilog).
+
+    SIGINT and SIGTERM end every command the same way: one line, exit 128 + the signal's
+    number, no output written (the outputs are written as a set, see seqopt.io). An
+    interrupt CasADi swallowed (and reported as a failure) is recognised by the handler's
+    record."""
+    import signal
+
+    from seqopt.io import handle_interrupts, interrupted
+
     global _IMPORT_S
     _IMPORT_S = _process_age_s()
     parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        _check_numeric_flags(args)
-        return int(args.func(args) or 0)
-    except SeqoptError as exc:
-        print(f"seqopt: error: {exc}", file=sys.stderr)
-        return exc.exit_code
-    except KeyboardInterrupt:
-        print("seqopt: interrupted", file=sys.stderr)
-        return 130
+    with handle_interrupts():
+        try:
+            try:
+                args = parser.parse_args(argv)
+            except SystemExit as exc:  # --help, or a one-line usage error
+                return exc.code if isinstance(exc.code, int) else 2
+            _check_numeric_flags(args)
+            code = int(args.func(args) or 0)
+            if interrupted() is None:
+                return code
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            sig = interrupted() or getattr(sys.exc_info()[1], "signum", signal.SIGINT)
+        except SeqoptError as exc:
+            if interrupted() is None:
+                print(f"seqopt: error: {exc}", file=sys.stderr)
+                return exc.exit_code
+            sig = interrupted()
+        except Exception:
+            if interrupted() is None:
+                raise
+            sig = interrupted()
+    name = signal.Signals(sig).name
+    print(f"seqopt: error: interrupted by {name}; nothing written", file=sys.stderr)
+    return 128 + int(sig)
 
 
 def _process_age_s() -> float:

@@ -9,6 +9,7 @@ cannot see.
 
 from __future__ import annotations
 
+import signal
 import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
@@ -280,6 +281,8 @@ def integrate(compiled: CompiledModel, p: np.ndarray, t_end_s: float, sample_dt_
     Returns (t, states (n_states x n_t), wall time of the integration alone, excluding the
     construction of the integrators).
     """
+    from seqopt.io import Interrupted, interrupted, native_stderr_held
+
     dyn = compiled.dyn
     n_samples = int(round(t_end_s / sample_dt_s)) + 1
     grid = np.linspace(0.0, t_end_s, n_samples)
@@ -300,8 +303,13 @@ def integrate(compiled: CompiledModel, p: np.ndarray, t_end_s: float, sample_dt_
             integ = compiled.integrator(steps, rtol, atol)
             t_int = time.perf_counter()  # integration alone: the solver's run, not its set-up
             try:
-                res = integ(x0=y, p=np.concatenate([p, [t0, h]]))
+                with native_stderr_held():
+                    res = integ(x0=y, p=np.concatenate([p, [t0, h]]))
             except RuntimeError as exc:
+                # CasADi reports an interrupt during integration as a failure: the
+                # handler of seqopt.io.handle_interrupts remembers it
+                if interrupted() is not None or "KeyboardInterrupt" in str(exc):
+                    raise Interrupted(interrupted() or signal.SIGINT) from None
                 raise ComputationError(f"the integrator failed between {a:.3f} s and "
                                        f"{b:.3f} s: {str(exc).splitlines()[-1]}") from None
             integration_time += time.perf_counter() - t_int
@@ -379,15 +387,19 @@ def _limits_and_slip(mesh: Mesh, tension: np.ndarray, traction: np.ndarray):
     return limits, slips
 
 
-def save_result(result: SimulationResult, out_dir, wall_time_s=None) -> None:
-    """Write ``timeseries.npz`` and ``metrics.json`` into ``out_dir``, each atomically.
+def save_result(result: SimulationResult, out_dir, wall_time_s=None) -> list:
+    """Write ``timeseries.npz`` and ``metrics.json`` into ``out_dir`` as one set (both or
+    neither, see :func:`seqopt.io.write_set`); returns their paths.
 
     ``wall_time_s``, a callable, gives the run's wall time once the time series is written
     (so that writing counts too).
     """
-    from seqopt.io import write_json_atomic, write_npz_atomic
+    from seqopt.io import json_bytes, npz_writer, write_set
 
-    write_npz_atomic(out_dir, "timeseries.npz", result.arrays())
-    if wall_time_s is not None:
-        result.wall_time_s = wall_time_s()
-    write_json_atomic(out_dir, "metrics.json", result.metrics())
+    def metrics(fh):
+        if wall_time_s is not None:
+            result.wall_time_s = wall_time_s()
+        fh.write(json_bytes(result.metrics()))
+
+    return write_set(out_dir, {"timeseries.npz": npz_writer(result.arrays()),
+                               "metrics.json": metrics})

@@ -1,14 +1,20 @@
 """A catalogue of bad input: model, problem and schedule files, and command-line flags.
 
-Every case runs the real command (``python -m seqopt.cli``) and must end with a non-zero
-exit, exactly one line on stderr naming the field or flag (or the file) and the reason,
-no traceback, and no output written. A few good inputs must still work.
+Every case runs the command (``seqopt.cli.main`` in this process, for speed; the good
+inputs below and tests/test_outputs_signals.py's signal cases run the real ``python -m
+seqopt.cli``) and must end with a non-zero exit, exactly one line on stderr that starts
+with ``seqopt: error:`` and names the field or flag (or the file) and the reason, no
+traceback, no hang, and no output written. A few good inputs must still work.
+Families of cases are generated from the test model, problem and schedule: every numeric
+entry set to NaN, infinity, a string and a boolean, every key misspelt.
 """
 
 import json
 import math
 import os
+import re
 import shutil
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -32,6 +38,31 @@ LONG = "x" * 300                               # longer than any file system's N
 def run(*args, cwd=None, timeout=120):
     return subprocess.run([sys.executable, "-m", "seqopt.cli", *map(str, args)],
                           capture_output=True, text=True, cwd=cwd, timeout=timeout)
+
+
+class Hang(Exception):
+    """A case ran past its time."""
+
+
+def _hang(signum, frame):
+    raise Hang("the command hangs")
+
+
+def run_in_process(argv, capsys, hang_s=60):
+    """``seqopt.cli.main(argv)``: (exit status, stdout, stderr); an exception escaping
+    main (a traceback) fails the case, and so does running past ``hang_s``."""
+    from seqopt.cli import main
+
+    capsys.readouterr()
+    old = signal.signal(signal.SIGALRM, _hang)
+    signal.alarm(hang_s)
+    try:
+        code = main([str(a) for a in argv])
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    out, err = capsys.readouterr()
+    return code, out, err
 
 
 # ------------------------------------------------------------------------ input makers
@@ -392,31 +423,179 @@ FLAG_CASES = [
      lambda t: ["compare", PROBLEM, "--elements", 8, "--out", t / LONG], ["--out", "too long"]),
 ]
 
-CASES = MODEL_CASES + PROBLEM_CASES + SCHEDULE_CASES + FLAG_CASES
+# --------------------------------------------------------------- generated families
+_NUMBER = re.compile(r"^(\s*)([A-Za-z_][A-Za-z0-9_]*)(\s*=\s*)([-+]?[0-9][0-9_.eE+-]*)(\s*(#.*)?)$")
+BAD_VALUES = {"nan": "nan", "inf": "-inf", "string": '"abc"', "bool": "true"}
+
+
+def numeric_lines(text: str):
+    """(line number, table, key) of every numeric entry of a TOML text."""
+    table = ""
+    for i, line in enumerate(text.splitlines()):
+        head = re.match(r"^\s*\[\[?([^\]]+)\]\]?", line)
+        if head:
+            table = head.group(1).strip()
+            continue
+        m = _NUMBER.match(line)
+        if m:
+            yield i, table, m.group(2)
+
+
+def with_line_value(text: str, line_no: int, value: str) -> str:
+    lines = text.splitlines()
+    m = _NUMBER.match(lines[line_no])
+    lines[line_no] = f"{m.group(1)}{m.group(2)}{m.group(3)}{value}"
+    return "\n".join(lines) + "\n"
+
+
+def with_line_key(text: str, line_no: int, suffix: str = "x") -> str:
+    lines = text.splitlines()
+    m = _NUMBER.match(lines[line_no])
+    lines[line_no] = f"{m.group(1)}{m.group(2)}{suffix}{m.group(3)}{m.group(4)}"
+    return "\n".join(lines) + "\n"
+
+
+def _model_family():
+    """Every numeric entry of the test model: NaN, infinity, a string, a boolean; and each
+    key of a table misspelt once (seqopt delays loads the model and nothing else)."""
+    text = MODEL.read_text()
+    cases, seen_tables = [], set()
+    for i, table, key in numeric_lines(text):
+        where = f"{table or 'top'}.{key}".replace(".", "-")
+        for kind, value in BAD_VALUES.items():
+            cases.append((f"model-{where}-l{i}-{kind}",
+                          lambda t, i=i, v=value: ["delays", write(t, "m.toml",
+                                                                   with_line_value(text, i, v))],
+                          ["m.toml", key]))
+        if table not in seen_tables:
+            seen_tables.add(table)
+            cases.append((f"model-{where}-misspelt",
+                          lambda t, i=i: ["delays", write(t, "m.toml", with_line_key(text, i))],
+                          ["m.toml", key + "x"]))
+    return cases
+
+
+def _problem_family():
+    """Every numeric entry of the test problem: NaN, infinity, a string, a boolean, and
+    misspelt (seqopt compare loads the problem before anything else)."""
+    text = PROBLEM.read_text()
+    cases = []
+    for i, table, key in numeric_lines(text):
+        where = f"{table or 'top'}.{key}".replace(".", "-")
+        for kind, value in BAD_VALUES.items():
+            cases.append((f"problem-{where}-{kind}",
+                          lambda t, i=i, v=value: compare(t, problem_file(
+                              t, with_line_value(text, i, v))),
+                          ["p.toml", key]))
+        cases.append((f"problem-{where}-misspelt",
+                      lambda t, i=i: compare(t, problem_file(t, with_line_key(text, i))),
+                      ["p.toml", key + "x"]))
+    return cases
+
+
+SCHEDULE_NUMBERS = ("T0_s", "T1_s", "T2_s", "Tf_s", "Ts_s", "creep_speed_m_s", "speed_m_s")
+SCHEDULE_BAD = {"nan": float("nan"), "inf": float("inf"), "string": "abc", "bool": True,
+                "null": None, "negative": -1.0}
+
+
+def _schedule_family():
+    """Every number of a drive's profile: NaN, infinity, a string, a boolean, null, a
+    negative; a misspelt key; wrong types of the file's parts (seqopt export)."""
+    cases = []
+    for key in SCHEDULE_NUMBERS:
+        for kind, value in SCHEDULE_BAD.items():
+            d2 = {key: value}
+            if kind == "negative" and key == "T0_s":
+                d2 = {"T0_s": -1.0}
+            cases.append((f"schedule-{key}-{kind}",
+                          lambda t, d2=d2: export(t, schedule_text(None, d2)),
+                          ["s.json", "drives[1]", key]))
+    d = profile("D2")
+    d["speed_m_sx"] = d.pop("speed_m_s")
+    cases += [
+        ("schedule-misspelt-key", lambda t: export(t, schedule_text(drives=[profile("D1"), d])),
+         ["s.json", "speed_m_sx"]),
+        ("schedule-shape-unknown", lambda t: export(t, schedule_text(None, {"shape": "sine"})),
+         ["s.json", "shape"]),
+        ("schedule-name-number", lambda t: export(t, schedule_text(drives=[profile("D1"), profile("D2") | {"name": 2}])),
+         ["s.json", "name"]),
+        ("schedule-drives-not-list",
+         lambda t: export(t, json.dumps({"model": "m", "strategy": "x", "drives": {"a": 1}})),
+         ["s.json", "drives"]),
+        ("schedule-drives-empty",
+         lambda t: export(t, json.dumps({"model": "m", "strategy": "x", "drives": []})),
+         ["s.json", "drives"]),
+        ("schedule-top-level-list", lambda t: export(t, "[]"), ["s.json"]),
+        ("schedule-not-json", lambda t: export(t, "{drives: 1"), ["s.json", "malformed JSON"]),
+        ("schedule-empty-file", lambda t: export(t, ""), ["s.json"]),
+        ("schedule-unknown-top-key",
+         lambda t: export(t, json.dumps({"drives": [profile("D1")], "colour": "red"})),
+         ["s.json", "colour"]),
+        ("schedule-breakpoints-out-of-order",
+         lambda t: export(t, schedule_text({"T1_s": 3.0, "T2_s": 2.0})), ["s.json", "drives[0]"]),
+        ("schedule-s-curve-past-the-end",
+         lambda t: export(t, schedule_text(None, {"Tf_s": 9.0})), ["s.json", "drives[1]"]),
+        ("schedule-creep-above-speed",
+         lambda t: export(t, schedule_text({"creep_speed_m_s": 6.0})), ["s.json", "drives[0]"]),
+        ("schedule-drive-not-in-model-simulate",
+         lambda t: sim_schedule(t, schedule_text(drives=[profile("D1"), profile("D7")])),
+         ["D7"]),
+        ("schedule-too-few-drives-simulate",
+         lambda t: sim_schedule(t, schedule_text(drives=[profile("D1")])), ["drives"]),
+    ]
+    return cases
+
+
+GENERATED_CASES = _model_family() + _problem_family() + _schedule_family()
+CASES = MODEL_CASES + PROBLEM_CASES + SCHEDULE_CASES + FLAG_CASES + GENERATED_CASES
 
 
 def _tree(folder: Path) -> set:
     return {(str(p.relative_to(folder)), p.is_dir()) for p in folder.rglob("*")}
 
 
-@pytest.mark.parametrize("make, words", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
-def test_bad_input_is_one_line_and_writes_nothing(tmp_path, make, words):
-    argv = make(tmp_path)
-    before = _tree(tmp_path)
-    r = run(*argv, cwd=tmp_path)
-    lines = r.stderr.strip().splitlines()
-    assert r.returncode != 0, (r.stdout, r.stderr)
-    assert "Traceback" not in r.stderr, r.stderr
-    assert len(lines) == 1, r.stderr
-    assert lines[0].startswith("seqopt: error: "), r.stderr
+def check_refused(code, out, err, words, tmp_path, before):
+    """The contract of every bad input: non-zero, one line, no traceback, nothing written."""
+    lines = err.strip().splitlines()
+    assert code != 0, (out, err)
+    assert "Traceback" not in err, err
+    assert len(lines) == 1, err
+    assert lines[0].startswith("seqopt: error: "), err
     for w in words:
         assert w in lines[0], f"{w!r} not in: {lines[0]}"
-    assert r.stdout == ""
+    assert out == ""
     assert _tree(tmp_path) == before, "an output was written"
 
 
+# cases that expose a fault outside the files this catalogue's engineer owns
+XFAIL = {}
+
+
+def _param(case):
+    marks = [pytest.mark.xfail(strict=True, reason=XFAIL[case[0]])] if case[0] in XFAIL else []
+    return pytest.param(*case[1:], id=case[0], marks=marks)
+
+
+@pytest.mark.parametrize("make, words", [_param(c) for c in CASES])
+def test_bad_input_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys, make, words):
+    monkeypatch.chdir(tmp_path)
+    argv = make(tmp_path)
+    before = _tree(tmp_path)
+    code, out, err = run_in_process(argv, capsys)
+    check_refused(code, out, err, words, tmp_path, before)
+
+
+def test_bad_input_through_the_real_command(tmp_path):
+    """A few cases as a user meets them: a separate process, its real stderr."""
+    for case in (CASES[0], FLAG_CASES[0], GENERATED_CASES[0]):
+        argv = case[1](tmp_path)
+        before = _tree(tmp_path)
+        r = run(*argv, cwd=tmp_path)
+        check_refused(r.returncode, r.stdout, r.stderr, case[2], tmp_path, before)
+
+
 def test_catalogue_size():
-    assert len(CASES) >= 60
+    assert len(CASES) >= 200
     assert len({c[0] for c in CASES}) == len(CASES)
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from seqopt.io import write_bytes_atomic, write_json_atomic
+from seqopt.io import json_bytes, write_set
 from seqopt.optimise.solve import OptimisationResult
 from seqopt.schema.problem import LoadedProblem
 
@@ -62,7 +62,8 @@ def summary_markdown(lp: LoadedProblem, res: OptimisationResult) -> str:
 
 def write_outputs(lp: LoadedProblem, res: OptimisationResult, out_dir, *, elements=None,
                   progress=False) -> list[Path]:
-    """Render everything in memory, then write each file atomically."""
+    """Render everything in memory, then write the files as one set (all or none, see
+    :func:`seqopt.io.write_set`); returns their paths."""
     from seqopt.report import render_report, run_comparison, strategy_schedules
 
     schedules, delays, source, notes = strategy_schedules(lp, elements=elements)
@@ -72,14 +73,12 @@ def write_outputs(lp: LoadedProblem, res: OptimisationResult, out_dir, *, elemen
     files = render_report(comp, title=f"Optimised start against the strategies: "
                                       f"{lp.model.meta.name}")
     report = summary_markdown(lp, res) + "\n" + files.pop("comparison.md").decode("utf-8")
-    out = Path(out_dir)
-    written = [write_json_atomic(out, "schedule.json",
-                                 res.schedule.model_dump(mode="json", exclude_none=True)),
-               write_json_atomic(out, "metrics.json", metrics_document(lp, res))]
-    for name, data in files.items():
-        written.append(write_bytes_atomic(out / name, data))
-    written.append(write_bytes_atomic(out / "report.md", report.encode("utf-8")))
-    return written
+    outputs = {"schedule.json": json_bytes(res.schedule.model_dump(mode="json",
+                                                                   exclude_none=True)),
+               "metrics.json": json_bytes(metrics_document(lp, res)),
+               **files,
+               "report.md": report.encode("utf-8")}
+    return write_set(Path(out_dir), outputs)
 
 
 def _checked(passed: bool | None) -> str:
