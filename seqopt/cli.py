@@ -22,6 +22,10 @@ DEFAULT_MODEL = "robinson2016_pouch_1km"
 
 
 def _cmd_static(args) -> int:
+    """``seqopt static``: the steady running tensions and a verdict on every limit the
+    model states. A broken limit is flagged (``limits`` and ``limits_ok`` in ``--json``;
+    a red line per broken limit under the table) and the exit status stays 0: the report
+    itself succeeded."""
     from seqopt.schema import load_model
     from seqopt.statics import static_state, to_json
 
@@ -43,8 +47,10 @@ def _print_static(out: dict) -> None:
     b = out["belt"]
     con.print(f"[bold]{out['model']}[/bold] - loading '{out['loading']}', "
               f"{out['elements']} elements of {out['element_length_m']:.3g} m")
+    over = b["max_tension_N"] > b["rated_tension_N"]
     con.print(f"belt tension {b['min_tension_N'] / 1e3:.2f} .. {b['max_tension_N'] / 1e3:.2f} kN "
-              f"(rating {b['rated_tension_N'] / 1e3:.0f} kN); sag limit needs at least "
+              f"(rating {b['rated_tension_N'] / 1e3:.0f} kN"
+              + (": [red]exceeded[/red]" if over else "") + "); sag limit needs at least "
               f"{b['sag_limited_min_tension_N'] / 1e3:.2f} kN: "
               + ("[green]ok[/green]" if b["sag_ok"] else "[red]too much sag[/red]"))
     t = Table(title="drive traction at running speed")
@@ -60,6 +66,14 @@ def _print_static(out: dict) -> None:
                   f"{d['tight_side_tension_N'] / 1e3:.2f}", f"{d['slack_side_tension_N'] / 1e3:.2f}",
                   style=style)
     con.print(t)
+    broken = [v for v in out["limits"] if not v["ok"]]
+    for v in broken:
+        con.print(f"[bold red]LIMIT BROKEN[/bold red] {v['message']}", highlight=False,
+                  soft_wrap=True)
+    if broken:
+        con.print(f"[bold red]{len(broken)} of {len(out['limits'])} limits broken[/bold red]")
+    else:
+        con.print(f"[green]all {len(out['limits'])} limits met[/green]")
 
 
 # numeric flags and the schema fields whose bounds they are held to:

@@ -163,6 +163,11 @@ class SimulationResult:
         return bool(self.takeup_travel_m.max() > tk.travel_max_m
                     or self.takeup_travel_m.min() < tk.travel_min_m)
 
+    @property
+    def slack(self) -> dict:
+        """Where and when the belt's tension fell below zero (see :func:`slack_report`)."""
+        return slack_report(self.mesh, self.t_s, self.element_tension_N)
+
     def metrics(self) -> dict:
         """The simulation contract's ``metrics.json`` object."""
         mesh = self.mesh
@@ -194,6 +199,7 @@ class SimulationResult:
                 "distance_m": float(self.drive_distance_m[i_end, k]),
             })
         tk = mesh.model.takeup
+        slack = self.slack
         return {
             "model": mesh.model.meta.name,
             "loading": mesh.loading,
@@ -206,6 +212,8 @@ class SimulationResult:
             "start_duration_s": float(self.schedule.duration_s),
             "power_fail_s": self.power_fail_s,
             "belt": {"max_tension_N": float(T.max()), "min_tension_N": float(T.min())},
+            "slack": slack,
+            "within_model_validity": not slack["occurred"],
             "sections": secs,
             "drives": drives,
             "takeup": {"min_travel_m": float(self.takeup_travel_m.min()),
@@ -231,6 +239,83 @@ class SimulationResult:
             "drive_distance_m": self.drive_distance_m,
             "drive_slip_fraction": self.drive_slip_fraction,
         }
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) index of every run of True in a 1-D boolean array."""
+    idx = np.flatnonzero(mask)
+    if idx.size == 0:
+        return []
+    breaks = np.flatnonzero(np.diff(idx) > 1)
+    starts = np.r_[idx[0], idx[breaks + 1]]
+    ends = np.r_[idx[breaks], idx[-1]]
+    return list(zip(starts.tolist(), ends.tolist()))
+
+
+def slack_report(mesh: Mesh, t_s: np.ndarray, element_tension_N: np.ndarray,
+                 threshold_N: float = 0.0) -> dict:
+    """Where and when a run's belt tension fell below ``threshold_N`` (a slack belt).
+
+    A belt cannot push. The model's element law (eq 4.31) is linear and goes on carrying
+    compression, so from the first instant of slack the run is outside the model's
+    validity: what follows is not what the belt does.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        The run's discretised loop.
+    t_s : numpy.ndarray
+        Sample times (s), shape (n_t,).
+    element_tension_N : numpy.ndarray
+        Element tensions (N), shape (n_t, n_elements).
+    threshold_N : float, default 0.0
+        Tension below which the belt counts as slack (N).
+
+    Returns
+    -------
+    dict
+        ``occurred`` (bool). Where it occurred also: ``first_time_s`` (first sample below),
+        ``places_m`` (stretches ``[from_m, to_m]`` along the loop from the head, element
+        edges, of the elements that were ever slack), ``lowest_tension_N`` with its
+        ``lowest_time_s`` and ``lowest_position_m`` (element midpoint), ``duration_s``
+        (time during which some element was slack: the sample intervals that start or end
+        below the threshold, halved where only one end is below), and ``note``.
+    """
+    T = np.asarray(element_tension_N)
+    below = T < threshold_N
+    any_t = below.any(axis=1)
+    if not any_t.any():
+        return {"occurred": False}
+    i_first = int(np.argmax(any_t))
+    i_low, e_low = np.unravel_index(int(np.argmin(T)), T.shape)
+    dt = np.diff(t_s)
+    duration = float(np.sum(dt * 0.5 * (any_t[1:].astype(float) + any_t[:-1])))
+    Le = mesh.element_length_m
+    places = [[float(mesh.position_m[a]), float(mesh.position_m[b] + Le)]
+              for a, b in _runs(below.any(axis=0))]
+    return {
+        "occurred": True,
+        "first_time_s": float(t_s[i_first]),
+        "places_m": places,
+        "lowest_tension_N": float(T[i_low, e_low]),
+        "lowest_time_s": float(t_s[i_low]),
+        "lowest_position_m": float(mesh.element_midpoints_m()[e_low]),
+        "duration_s": duration,
+        "note": (f"the belt went slack (tension below {threshold_N:.0f} N) from "
+                 f"{t_s[i_first]:.2f} s: the linear belt model cannot represent a slack "
+                 f"belt, so the run is outside the model's validity from then on"),
+    }
+
+
+def slack_summary(slack: dict) -> str:
+    """One line on a run's slack (see :func:`slack_report`), empty where there was none."""
+    if not slack["occurred"]:
+        return ""
+    places = ", ".join(f"{a:.0f}-{b:.0f} m" for a, b in slack["places_m"])
+    return (f"SLACK BELT: tension below zero from {slack['first_time_s']:.2f} s for "
+            f"{slack['duration_s']:.2f} s at {places}, lowest "
+            f"{slack['lowest_tension_N'] / 1e3:.1f} kN at {slack['lowest_position_m']:.0f} m; "
+            f"outside the model's validity")
 
 
 def _event_times(schedule: Schedule, event: str, at_s: float | None, settle_s: float):

@@ -19,7 +19,10 @@ fixes each section's tension up to one constant:
 The state at rest is the gravity-only tension profile, continuous from the take-up round
 the loop; the drive just upstream of the take-up (the last in running order) holds the
 loop's net gravity imbalance, as an anti-rollback or brake would. This choice is ours:
-the thesis does not say how its pre-start tensions were found.
+the thesis does not say how its pre-start tensions were found. A belt cannot push, so a
+rest state with negative tension is refused before a simulation or an optimisation
+(:func:`rest_tensions_N`); statics reports it instead, with a verdict on every other limit
+the model states (:func:`limit_verdicts`).
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from seqopt.errors import ComputationError
+from seqopt.errors import ComputationError, InputError
 from seqopt.model.drag import total_running_drag_N_per_m
 from seqopt.model.mesh import Mesh, build_mesh, lump_to_nodes, section_elements, sections
 from seqopt.physics import belt as belt_physics
@@ -52,7 +55,41 @@ class DriveDemand:
 
     @property
     def utilisation(self) -> float:
-        return self.traction_N / self.limit_N if self.limit_N > 0 else float("inf")
+        """|traction| / limit (dimensionless): above 1 the drive cannot transmit it; a
+        braking (regenerating) drive's negative traction counts by its magnitude."""
+        return abs(self.traction_N) / self.limit_N if self.limit_N > 0 else float("inf")
+
+    @property
+    def ok(self) -> bool:
+        """Whether the drive can transmit its demand: |traction| <= limit."""
+        return abs(self.traction_N) <= self.limit_N
+
+
+@dataclass(frozen=True)
+class LimitVerdict:
+    """One limit the model states, checked on a static state.
+
+    ``value_N`` is the tension or traction found (N), ``bound_N`` the limit (N),
+    ``kind`` ``"max"`` (value must not exceed the bound) or ``"min"`` (must not fall
+    below it); ``where`` says where on the belt, in words.
+    """
+
+    limit: str
+    subject: str
+    value_N: float
+    bound_N: float
+    kind: str
+    ok: bool
+    where: str
+    position_m: float | None
+
+    def message(self) -> str:
+        """One line: what was found against the limit, and where."""
+        verb = ("exceeds" if self.kind == "max" else "is below") if not self.ok else (
+            "within")
+        at = f" at {self.where}" if self.where else ""
+        return (f"{self.limit}: {self.subject} {self.value_N / 1e3:.2f} kN{at} {verb} "
+                f"{self.bound_N / 1e3:.2f} kN")
 
 
 @dataclass(frozen=True)
@@ -72,6 +109,11 @@ class StaticState:
     @property
     def max_tension_N(self) -> float:
         return float(self.element_tension_N.max())
+
+    @property
+    def verdicts(self) -> tuple[LimitVerdict, ...]:
+        """A verdict on every limit the model states (see :func:`limit_verdicts`)."""
+        return limit_verdicts(self)
 
     @property
     def sag_margin_N(self) -> float:
@@ -121,9 +163,64 @@ def _profile(first: int, count: int, n: int, node_force: np.ndarray) -> np.ndarr
     return rise
 
 
-def rest_tensions_N(mesh: Mesh) -> np.ndarray:
+def element_place(mesh: Mesh, element: int) -> str:
+    """Where element ``element`` is, in words: loop position of its midpoint from the head
+    (m) and its side with the distance from the head along that side (m)."""
+    s_m = float(mesh.element_midpoints_m()[element])
+    if mesh.side_is_carry[element]:
+        side, from_head_m = "carry", mesh.loop_length_m - s_m
+    else:
+        side, from_head_m = "return", s_m
+    return f"{s_m:.1f} m along the belt ({side} side, {from_head_m:.1f} m from the head)"
+
+
+def negative_rest_tension_error(mesh: Mesh, rest_N: np.ndarray) -> InputError | None:
+    """The error for a rest state with negative tension, or None where every element pulls.
+
+    A belt cannot push: a rest state whose tension is below zero anywhere is no state the
+    model (a linear elastic belt, eq 4.31) can start from.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        The discretised loop and loading case.
+    rest_N : numpy.ndarray
+        Element tensions at rest (N), see :func:`rest_tensions_N`.
+
+    Returns
+    -------
+    InputError or None
+        Names the element of lowest tension (its place, m) and that tension (N).
+    """
+    e = int(np.argmin(rest_N))
+    if rest_N[e] >= 0.0:
+        return None
+    return InputError(
+        "", "takeup",
+        f"the belt's tension at rest is {rest_N[e] / 1e3:.2f} kN at {element_place(mesh, e)}"
+        f" in loading '{mesh.loading}': a belt cannot push; raise the take-up tension or "
+        f"move the take-up or the holding drive")
+
+
+def rest_tensions_N(mesh: Mesh, refuse_negative: bool = True) -> np.ndarray:
     """Element tensions at rest: gravity only, continuous from the take-up both ways round
-    the loop to the last drive in running order, which holds the imbalance (N)."""
+    the loop to the last drive in running order, which holds the imbalance (N).
+
+    Parameters
+    ----------
+    mesh : Mesh
+        The discretised loop and loading case.
+    refuse_negative : bool, default True
+        Raise :class:`~seqopt.errors.InputError` (see :func:`negative_rest_tension_error`)
+        when the tension at rest is below zero anywhere: a simulation or an optimisation
+        cannot start from such a state. Statics passes False and reports the broken limit
+        instead (:func:`limit_verdicts`).
+
+    Returns
+    -------
+    numpy.ndarray
+        Tension of every element at rest (N).
+    """
     n = mesh.n_elements
     t = mesh.takeup_node
     hold = mesh.drive_nodes[-1]
@@ -138,6 +235,10 @@ def rest_tensions_N(mesh: Mesh) -> np.ndarray:
     while j != hold:  # upstream of the take-up
         T[(j - 1) % n] = T[j] - g[j]
         j = (j - 1) % n
+    if refuse_negative:
+        err = negative_rest_tension_error(mesh, T)
+        if err is not None:
+            raise err
     return T
 
 
@@ -146,7 +247,7 @@ def steady_tensions(mesh: Mesh) -> StaticState:
     model = mesh.model
     n = mesh.n_elements
     node_force = node_gravity_N(mesh) + node_drag_N(mesh)
-    rest = rest_tensions_N(mesh)
+    rest = rest_tensions_N(mesh, refuse_negative=False)
     EA = static_stiffness_N(model)
     troughed = model.kind == "troughed"
     w = mesh.weight_N_per_m
@@ -187,17 +288,72 @@ def steady_tensions(mesh: Mesh) -> StaticState:
                        sag_limit_N=sag_limit)
 
 
+def _tension_verdict(mesh: Mesh, limit: str, subject: str, tension_N: np.ndarray,
+                     bound_N, kind: str) -> LimitVerdict:
+    """Verdict on an element-wise tension bound (a scalar or one per element), judged at
+    the element with the least margin."""
+    bound = np.broadcast_to(np.asarray(bound_N, float), tension_N.shape)
+    margin = bound - tension_N if kind == "max" else tension_N - bound
+    e = int(np.argmin(margin))
+    return LimitVerdict(limit=limit, subject=subject, value_N=float(tension_N[e]),
+                        bound_N=float(bound[e]), kind=kind, ok=bool(margin[e] >= 0.0),
+                        where=element_place(mesh, e),
+                        position_m=float(mesh.element_midpoints_m()[e]))
+
+
+def limit_verdicts(state: StaticState) -> tuple[LimitVerdict, ...]:
+    """A verdict on every limit the model states, for a static state.
+
+    * belt rating (``belt.rated_tension_N_per_mm`` times the width): the highest tension
+      at running speed and at rest;
+    * sag (``sag_limit_fraction``, eq 4.1): the running tension against the least
+      tension that keeps the sag between idlers within the fraction;
+    * a belt cannot push: the tension at rest and at running speed at least zero;
+    * traction of each drive: its demand at running speed (by magnitude, so that a
+      braking drive counts too) against its limit (rating, Euler-Eytelwein on the
+      slack side, eq 4.89, or the point contact's mu F, eq 3.24).
+
+    Parameters
+    ----------
+    state : StaticState
+        Steady running tensions of one loading case (:func:`steady_tensions`).
+
+    Returns
+    -------
+    tuple of LimitVerdict
+        In the order above, one per drive last.
+    """
+    mesh = state.mesh
+    rated = mesh.model.belt.rated_tension_N
+    T, rest = state.element_tension_N, state.rest_tension_N
+    out = [
+        _tension_verdict(mesh, "belt rating", "running tension", T, rated, "max"),
+        _tension_verdict(mesh, "belt rating", "tension at rest", rest, rated, "max"),
+        _tension_verdict(mesh, "sag limit", "running tension", T, state.sag_limit_N, "min"),
+        _tension_verdict(mesh, "belt cannot push", "running tension", T, 0.0, "min"),
+        _tension_verdict(mesh, "belt cannot push", "tension at rest", rest, 0.0, "min"),
+    ]
+    for d in state.drives:
+        out.append(LimitVerdict(
+            limit="drive traction", subject=f"drive '{d.name}' ({d.limit_kind}) demand",
+            value_N=abs(d.traction_N), bound_N=d.limit_N, kind="max", ok=d.ok,
+            where=f"{d.position_m:.1f} m along the belt", position_m=d.position_m))
+    return tuple(out)
+
+
 def _drive_demand(mesh: Mesh, name: str, node: int, traction_N: float, tight_N: float,
                   slack_N: float) -> DriveDemand:
     from seqopt.model.contact import drive_traction_limit_N, drive_slip_fraction
 
     d = mesh.drive(name)
-    limit, kind = drive_traction_limit_N(d, slack_N)
+    # a braking (regenerating) drive has its slack side upstream: the lower tension
+    slack_side_N = min(tight_N, slack_N)
+    limit, kind = drive_traction_limit_N(d, slack_side_N)
     slip = drive_slip_fraction(d, traction_N) if d.kind == "point_contact" else None
     return DriveDemand(name=name, node=node, position_m=float(mesh.position_m[node]),
                        traction_N=float(traction_N), limit_N=float(limit), limit_kind=kind,
                        slip_fraction=slip, tight_side_tension_N=float(max(tight_N, slack_N)),
-                       slack_side_tension_N=float(min(tight_N, slack_N)))
+                       slack_side_tension_N=float(slack_side_N))
 
 
 def static_state(model, loading: str = "empty", elements: int | None = None) -> StaticState:
@@ -208,6 +364,7 @@ def static_state(model, loading: str = "empty", elements: int | None = None) -> 
 def to_json(state: StaticState) -> dict:
     """The ``seqopt static --json`` object."""
     mesh = state.mesh
+    verdicts = limit_verdicts(state)
     sides = mesh.node_side()
     nodes = [{"index": i, "position_m": float(mesh.position_m[i]), "side": sides[i],
               "elevation_m": float(mesh.elevation_m[i]),
@@ -221,6 +378,8 @@ def to_json(state: StaticState) -> dict:
                               "in the direction of travel",
         "nodes": nodes,
         "belt": {"max_tension_N": state.max_tension_N, "min_tension_N": state.min_tension_N,
+                 "min_rest_tension_N": float(state.rest_tension_N.min()),
+                 "max_rest_tension_N": float(state.rest_tension_N.max()),
                  "rated_tension_N": mesh.model.belt.rated_tension_N,
                  "sag_limited_min_tension_N": float(state.sag_limit_N.max()),
                  "sag_margin_N": state.sag_margin_N,
@@ -231,7 +390,11 @@ def to_json(state: StaticState) -> dict:
                     "slip_fraction": d.slip_fraction,
                     "tight_side_tension_N": d.tight_side_tension_N,
                     "slack_side_tension_N": d.slack_side_tension_N,
-                    "ok": bool(0 <= d.traction_N <= d.limit_N)} for d in state.drives],
+                    "ok": d.ok} for d in state.drives],
         "takeup": {"node": mesh.takeup_node,
                    "span_tension_N": float(mesh.model.takeup.span_tension_at_rest_N)},
+        "limits": [{"limit": v.limit, "subject": v.subject, "value_N": v.value_N,
+                    "bound_N": v.bound_N, "kind": v.kind, "ok": v.ok,
+                    "position_m": v.position_m, "message": v.message()} for v in verdicts],
+        "limits_ok": all(v.ok for v in verdicts),
     }

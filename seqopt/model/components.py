@@ -77,7 +77,31 @@ def rim_drag_N_per_m(model, side_name, weight_N_per_m, cos_angle, speed_m_s):
 
 
 def side_drag_N_per_m(model, side_name, belt_kg_per_m, load_kg_per_m, cos_angle):
-    """(IRR, other drag) per metre of belt of one side at running speed, N/m arrays."""
+    """(IRR, other drag) per metre of belt of one side at running speed, N/m arrays.
+
+    The IRR is the Maxwell model's (chapter 2) at the side's ``indentation_speed_m_s``,
+    carried to the running speed by eq 4.63
+    (:func:`seqopt.physics.resistances.irr_velocity_factor`). Statics uses both values
+    as they are; the dynamics refers the IRR's speed factor to the running speed, so
+    that its steady state at running speed has exactly this drag.
+
+    Parameters
+    ----------
+    model : ConveyorModel
+        The conveyor description.
+    side_name : {"carry", "return"}
+        Side whose drag is wanted.
+    belt_kg_per_m, load_kg_per_m : numpy.ndarray
+        Belt and bulk-load mass per metre of each element of the side (kg/m).
+    cos_angle : numpy.ndarray
+        Cosine of each element's inclination (dimensionless).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        IRR and the other drag (rim drag, flexure, skew, special) per metre of belt at
+        the running speed (N/m).
+    """
     spec = model.side(side_name).drag
     v = model.running_speed_m_s
     belt_w = belt_kg_per_m * GRAVITY_M_S2
@@ -86,8 +110,10 @@ def side_drag_N_per_m(model, side_name, belt_kg_per_m, load_kg_per_m, cos_angle)
     irr = np.zeros_like(weight)
     other = np.full_like(weight, spec.special_N_per_m)
     if spec.indentation:
-        # eq 4.63 refers IRR to 5 m/s; the dynamics rescales it with speed
-        irr = indentation_N_per_m(model, side_name, weight, cos_angle, spec.indentation_speed_m_s)
+        irr_at_reference = indentation_N_per_m(model, side_name, weight, cos_angle,
+                                               spec.indentation_speed_m_s)
+        irr = irr_at_reference * resistances.irr_velocity_factor(
+            v, reference_speed_m_s=spec.indentation_speed_m_s)
     if spec.rim_drag:
         other = other + rim_drag_N_per_m(model, side_name, weight, cos_angle, v)
     if spec.flexure_fraction_of_weight > 0:

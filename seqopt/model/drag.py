@@ -1,7 +1,9 @@
 """Running drag per element, assembled from the model's resistance description.
 
-The dynamic model multiplies these running values by the velocity ramp (eqs 4.61-4.63);
-statics uses them as they are. Units: N per metre of belt.
+Every value is the drag at the model's running speed. Statics uses them as they are; the
+dynamic model multiplies them by the velocity ramp (eq 4.61) and the IRR also by eq 4.63's
+speed factor referred to the running speed, so the two agree at steady running speed.
+Units: N per metre of belt.
 """
 
 from __future__ import annotations
@@ -27,7 +29,8 @@ def din22101_main_resistance_N_per_m(friction_factor, idler_kg_per_m, belt_kg_pe
 def running_drag_N_per_m(mesh: Mesh) -> dict[str, np.ndarray]:
     """Drag per metre of each element at running speed, split by kind (N/m).
 
-    Keys: ``indentation`` (multiplied in the dynamics by eq 4.63's velocity form) and
+    Keys: ``indentation`` (at running speed; multiplied in the dynamics by eq 4.63's
+    velocity form referred to the running speed) and
     ``other`` (flexure, rim drag, skew, special, or the lumped DIN 22101 value; multiplied
     by the velocity ramp of eq 4.61).
     """
@@ -53,5 +56,6 @@ def running_drag_N_per_m(mesh: Mesh) -> dict[str, np.ndarray]:
 
 
 def total_running_drag_N_per_m(mesh: Mesh) -> np.ndarray:
+    """All drag per metre of each element at running speed, N/m (what statics uses)."""
     d = running_drag_N_per_m(mesh)
     return d["indentation"] + d["other"]

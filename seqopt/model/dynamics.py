@@ -185,10 +185,15 @@ class BeltDynamics:
     def drag_N(self, v, other_N, irr_N):
         """Drag: the velocity ramp (eq 4.61) on all drag, eq 4.63's speed form on IRR, N.
 
-        ``v`` may be a vector of node speeds with matching vectors of running drag.
+        ``other_N`` and ``irr_N`` are the running drag at the model's running speed (the
+        values statics uses), so eq 4.63's factor is referred to the running speed: at
+        steady running speed the drag is exactly the static drag. ``v`` may be a vector
+        of node speeds with matching vectors of running drag.
         """
         ramp = velocity_ramp(v, self.ramp_speed_m_s, self.ramp_exponent)
-        return ramp * (other_N + irr_N * irr_velocity_factor(v))
+        irr_factor = irr_velocity_factor(
+            v, reference_speed_m_s=self.mesh.model.running_speed_m_s)
+        return ramp * (other_N + irr_N * irr_factor)
 
     def _strip_share(self) -> np.ndarray:
         """Share of each element's area in its force state (a1 beside a pouch drive)."""

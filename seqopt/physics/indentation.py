@@ -706,4 +706,5 @@ def irr_speed_form_N(speed_m_s, irr_at_5_m_s_N):
     # the speed factor is the one the dynamic model uses: one copy of eq 4.63
     from seqopt.physics.resistances import irr_velocity_factor
 
-    return _math.sign(speed_m_s) * irr_velocity_factor(speed_m_s) * irr_at_5_m_s_N
+    factor = irr_velocity_factor(speed_m_s, reference_speed_m_s=5.0)
+    return _math.sign(speed_m_s) * factor * irr_at_5_m_s_N

@@ -344,29 +344,43 @@ def flexure_drag_N(
     return ramped_force_N(flexure_force_N, speed_m_s, ramp_speed_m_s, exponent)
 
 
-def irr_velocity_factor(speed_m_s, reference_speed_m_s=5.0):
-    """Speed factor of indentation rolling resistance, eq 4.63: ``0.02 |v| + 0.9``.
+def irr_velocity_factor(speed_m_s, reference_speed_m_s=5.0, slope_s_per_m=0.02,
+                        breakaway_share=0.9):
+    """Speed factor of indentation rolling resistance, eq 4.63, referred to any speed.
 
-    ``F_IRR(v) = (0.02 |v| + 0.9) F_IRR(5 m/s)`` for ``|v| > 0``; the coefficient 0.02
-    is in s/m (fit to the Maxwell model at 0-5 m/s, Fig. 4.8). The thesis's form is 1
-    at 5 m/s; ``reference_speed_m_s`` rescales the line so that it is 1 at another
-    reference speed, keeping the 90 % breakaway share. The factor jumps from 0 to 0.9
-    at rest: multiply by :func:`velocity_ramp` for a continuous signed force. RHS-safe.
+    The thesis fits ``F_IRR(v) = (0.02 |v| + 0.9) F_IRR(5 m/s)`` for ``|v| > 0`` to the
+    Maxwell model of its Ø125 mm, 17-profile roll at 0-5 m/s (Fig. 4.8). The line is a
+    property of the cover and the roll, in absolute speed; an IRR known at another
+    speed ``v_ref`` (the Maxwell model evaluated there) is carried to ``v`` by the ratio
+    of the line at the two speeds::
+
+        F_IRR(v) = F_IRR(v_ref) (0.02 |v| + 0.9) / (0.02 v_ref + 0.9)
+
+    which is eq 4.63 itself for ``v_ref = 5 m/s``. (Rescaling the slope so that the
+    breakaway share is 90 % of the drag at ``v_ref`` would instead make the rise from
+    2 to 5 m/s depend on the reference chosen; the thesis's line does not.) The factor
+    jumps from 0 to ``breakaway_share / (slope v_ref + breakaway_share)`` at rest:
+    multiply by :func:`velocity_ramp` for a continuous signed force. RHS-safe.
 
     Parameters
     ----------
     speed_m_s : float or array or casadi symbol
         Belt speed (m/s).
-    reference_speed_m_s : float
-        Speed at which the IRR value it multiplies was computed (m/s).
+    reference_speed_m_s : float, default 5.0
+        Speed at which the IRR it multiplies was computed (m/s), ``> 0``.
+    slope_s_per_m : float, default 0.02
+        Slope of the line per unit of ``F_IRR(5 m/s)`` (s/m), eq 4.63.
+    breakaway_share : float, default 0.9
+        Intercept of the line, the drag as ``v -> 0+`` per unit of ``F_IRR(5 m/s)``
+        (dimensionless), eq 4.63.
 
     Returns
     -------
     factor
-        Magnitude factor (dimensionless), 0.9 at ``v -> 0+`` and 1 at the reference.
+        ``F_IRR(v) / F_IRR(v_ref)`` (dimensionless), 1 at the reference speed.
     """
-    slope_s_m = 0.1 / reference_speed_m_s  # 0.02 s/m for the thesis's 5 m/s
-    return slope_s_m * m.fabs(speed_m_s) + 0.9
+    at_reference = slope_s_per_m * reference_speed_m_s + breakaway_share
+    return (slope_s_per_m * m.fabs(speed_m_s) + breakaway_share) / at_reference
 
 
 def special_resistance_N(

@@ -5,9 +5,10 @@ Each function takes a :class:`~seqopt.report.compare.Comparison` and returns a m
 axis labels with units, legends, drives and the carry/return boundary marked.
 
 * :func:`tension_map`: belt tension over loop position and time, one panel per schedule
-  (the thesis's Figs. 6.11-6.12, 6.17, 6.23, 6.27 as a plan view);
+  (the thesis's Figs. 6.11-6.12, 6.17, 6.23, 6.27 as a plan view), slack regions
+  (tension below zero, outside the model's validity) outlined and hatched in red;
 * :func:`tension_envelopes`: the highest and lowest tension each point of the belt sees
-  during the start, one colour per schedule (Fig. 6.30);
+  during the start, one colour per schedule (Fig. 6.30), slack stretches shaded red;
 * :func:`drive_tractions`: traction per drive against time, one panel per schedule
   (Figs. 6.18, 6.24, 6.28);
 * :func:`takeup_travel`: the take-up's travel against time, all schedules, with the stops
@@ -113,9 +114,45 @@ def mark_sides(ax, run: Run, vertical: bool = True, colour: str = "k"):
                     va="center", rotation=90, fontsize=8, bbox=box)
 
 
+def mark_slack_map(ax, run: Run, colour: str = "red"):
+    """Outline and hatch where and when a run's belt tension is below zero on a tension
+    map (loop position m against time s); nothing where it never is.
+
+    A belt cannot push: there the linear model is outside its validity."""
+    res = run.result
+    T = res.element_tension_N
+    if not (T < 0.0).any():
+        return False
+    mid = res.mesh.element_midpoints_m()
+    ax.contourf(mid, res.t_s, T, levels=[float(T.min()) - 1.0, 0.0], colors="none",
+                hatches=["////"])
+    ax.contour(mid, res.t_s, T, levels=[0.0], colors=colour, linewidths=1.2)
+    ax.text(0.01, 0.99, "red: slack belt (tension < 0), outside the model's validity",
+            transform=ax.transAxes, ha="left", va="top", fontsize=8, color=colour,
+            bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.8})
+    return True
+
+
+def mark_slack_envelope(ax, run: Run, colour: str = "red", label: bool = True):
+    """Shade the stretches of the loop (m) where a run's belt tension ever falls below
+    zero on a tension-envelope plot; nothing where it never does."""
+    from seqopt.simulate import slack_report
+
+    slack = slack_report(run.result.mesh, run.result.t_s, run.result.element_tension_N)
+    if not slack["occurred"]:
+        return False
+    for j, (a, b) in enumerate(slack["places_m"]):
+        ax.axvspan(a, b, color=colour, alpha=0.12, lw=0,
+                   label=(f"{run.label}: slack from {slack['first_time_s']:.2f} s "
+                          f"(outside the model's validity)" if label and j == 0 else None))
+    ax.axhline(0.0, color=colour, lw=0.9)
+    return True
+
+
 def tension_map(comp: Comparison, loading: str):
     """Belt tension (kN, colour) over loop position (m) and time (s), one panel per
-    schedule, on one colour scale."""
+    schedule, on one colour scale; where the belt is slack (tension below zero) it is
+    outlined in red and hatched."""
     runs = comp.runs_for(loading)
     n = len(runs)
     fig, axes = new_figure(max(5.2 * n, 8.0), 5.8, 1, n, sharey=True)
@@ -131,6 +168,7 @@ def tension_map(comp: Comparison, loading: str):
                            vmin=lo, vmax=hi, shading="flat", rasterized=True)
         mark_drives(ax, run, colour="white", labels=False)
         mark_sides(ax, run, colour="white")
+        mark_slack_map(ax, run)
         for name, node in zip(mesh.drive_names, mesh.drive_nodes):
             _edge_label(ax, mesh.position_m[node], name, True, "k")
         _edge_label(ax, mesh.position_m[mesh.takeup_node], "take-up", True, "white", inside=True)
@@ -150,7 +188,8 @@ def tension_map(comp: Comparison, loading: str):
 
 def tension_envelopes(comp: Comparison, loading: str):
     """The highest (solid) and lowest (dashed) tension over time at each point of the
-    belt (kN), one colour per schedule, with the problem's tension limits."""
+    belt (kN), one colour per schedule, with the problem's tension limits; the stretches
+    where a schedule's belt goes slack (tension below zero) are shaded red."""
     from seqopt.limits import min_tension_on_mesh_N
 
     runs = comp.runs_for(loading)
@@ -163,6 +202,7 @@ def tension_envelopes(comp: Comparison, loading: str):
         c = schedule_colour(i)
         ax.plot(mid, T.max(axis=0), color=c, lw=1.8, label=f"{run.label}: max")
         ax.plot(mid, T.min(axis=0), color=c, lw=1.4, ls="--", label=f"{run.label}: min")
+        mark_slack_envelope(ax, run)
     run = runs[0]
     mid = run.result.mesh.element_midpoints_m()
     ax.axhline(comp.problem.max_tension_N / 1e3, color="firebrick", lw=1.2, ls="-.",

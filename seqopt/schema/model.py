@@ -522,6 +522,58 @@ class ReferenceStart(Strict):
         return self.ramp_s + self.creep_s + self.s_curve_s
 
 
+def loop_closure_error(carry_side: Side, return_side: Side, rise_tolerance_m: float = 0.05,
+                       rise_tolerance_fraction: float = 1.0e-4, length_tolerance_m: float = 5.0,
+                       length_tolerance_fraction: float = 0.05) -> str | None:
+    """Why the belt loop does not close, or None where it does.
+
+    The carry side runs tail -> head and the return side head -> tail over the same route,
+    so the loop closes when what the carry side rises the return side falls
+    (``H_carry + H_return = 0``) and the two sides are about as long. A loop that does not
+    close puts phantom lift into the statics and the dynamics (``q g (H_carry +
+    H_return)`` for a belt of weight ``q g`` per metre, eq 4.60, with no drag at all).
+
+    Tolerances: the rise sums may differ by ``max(rise_tolerance_m,
+    rise_tolerance_fraction * L_loop)`` (rounding of the flights' rises; 5 cm, or 1 m on a
+    10 km loop); the side lengths by ``max(length_tolerance_m, length_tolerance_fraction
+    * max(L_carry, L_return))`` (a tripper's or take-up loop's extra belt: 5 m, or 5 % of
+    the longer side).
+
+    Parameters
+    ----------
+    carry_side, return_side : Side
+        The two sides, flights in the direction of travel.
+    rise_tolerance_m : float, default 0.05
+        Least allowed mismatch of the rise sums (m).
+    rise_tolerance_fraction : float, default 1e-4
+        Allowed mismatch of the rise sums per metre of loop (dimensionless).
+    length_tolerance_m : float, default 5.0
+        Least allowed difference of the side lengths (m).
+    length_tolerance_fraction : float, default 0.05
+        Allowed difference of the side lengths per metre of the longer side
+        (dimensionless).
+
+    Returns
+    -------
+    str or None
+        One line naming the sums (m) and the tolerance (m).
+    """
+    rise_c, rise_r = carry_side.rise_m, return_side.rise_m
+    len_c, len_r = carry_side.length_m, return_side.length_m
+    rise_tol = max(rise_tolerance_m, rise_tolerance_fraction * (len_c + len_r))
+    if abs(rise_c + rise_r) > rise_tol:
+        fall_r = 0.0 - rise_r  # no "-0.000 m" for a flat return side
+        return (f"the loop does not close: the carry side rises {rise_c:.3f} m but the "
+                f"return side falls {fall_r:.3f} m (they differ by {abs(rise_c + rise_r):.3f} m"
+                f", more than the {rise_tol:.3f} m allowed)")
+    len_tol = max(length_tolerance_m, length_tolerance_fraction * max(len_c, len_r))
+    if abs(len_c - len_r) > len_tol:
+        return (f"the loop does not close: the carry side is {len_c:.3f} m long but the "
+                f"return side {len_r:.3f} m (they differ by {abs(len_c - len_r):.3f} m, more "
+                f"than the {len_tol:.3f} m allowed)")
+    return None
+
+
 class Meta(Strict):
     name: Annotated[str, Field(min_length=1, max_length=200)]
     source: Annotated[str, Field(max_length=500)] = ""
@@ -547,6 +599,13 @@ class ConveyorModel(Strict):
     discretisation: Discretisation
     reference_start: ReferenceStart
     sag_limit_fraction: Annotated[float, Field(gt=0, le=0.2)] = 0.01
+
+    @model_validator(mode="after")
+    def _loop_closes(self):
+        reason = loop_closure_error(self.carry_side, self.return_side)
+        if reason is not None:
+            raise ValueError(reason)
+        return self
 
     @model_validator(mode="after")
     def _layout(self):
