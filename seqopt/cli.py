@@ -317,11 +317,16 @@ def _cmd_export(args) -> int:
 
 
 def _cmd_push(args) -> int:
-    from seqopt.export.push import push_tables
+    from seqopt.export.push import handover_nodes, push_tables
+    from seqopt.export.st import tables_crc32
 
     sampled = _sampled_tables(args)
-    for drive, node in push_tables(sampled, args.endpoint, args.node, args.timeout):
+    flag, checksum = handover_nodes(args.node, args.flag_node, args.checksum_node)
+    for drive, node in push_tables(sampled, args.endpoint, args.node, args.timeout,
+                                   flag, checksum):
         print(f"{drive} -> {node}: {sampled.n_steps + 1} Float values")
+    crc = tables_crc32([t.values for t in sampled.tables])
+    print(f"checksum {checksum} = 16#{crc:08X}; valid flag {flag} set")
     return 0
 
 
@@ -572,14 +577,32 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("-o", "--output", required=True, help="output file (written atomically)")
     s.set_defaults(func=_cmd_export)
 
-    s = sub.add_parser("push", help="write the speed tables to a PLC over OPC UA")
+    s = sub.add_parser("push", help="write the speed tables to a PLC over OPC UA",
+                       description="Hand the speed tables to a PLC over OPC UA as one set: "
+                                   "every node is checked (type, length, writability, the "
+                                   "server's size limits) before any is written; then the "
+                                   "valid flag is cleared, the tables and their CRC-32 "
+                                   "checksum are written and the flag is set. The exported "
+                                   "function block starts only with the flag set and the "
+                                   "checksum matching its tables; a failed push leaves the "
+                                   "flag cleared.")
     _add_table_args(s)
     s.add_argument("--endpoint", required=True, help="server URL, opc.tcp://HOST:PORT")
     s.add_argument("--node", action="append", required=True,
-                   help="node id of a Float (REAL) array, e.g. ns=4;s=GVL.aTab_D1; repeat "
-                        "once per exported drive, in the order of the schedule or --drives")
+                   help="node id of a Float (REAL) array, e.g. the exported block's table in "
+                        "its instance, ns=4;s=PLC_PRG.fbStart.aTab_D1; repeat once per "
+                        "exported drive, in the order of the schedule or --drives")
     s.add_argument("--timeout", type=float, default=5.0,
                    help="connection and request timeout, s (default 5)")
+    s.add_argument("--flag-node", default=None,
+                   help="Boolean node the PLC starts only while TRUE: cleared first, set "
+                        "after the tables and the checksum (default: the first --node with "
+                        "its last dot-separated part replaced by bTablesValid, the exported "
+                        "block's variable, e.g. ns=4;s=PLC_PRG.fbStart.bTablesValid)")
+    s.add_argument("--checksum-node", default=None,
+                   help="UInt32 (DWORD) node for the tables' CRC-32, which the exported block "
+                        "recomputes before a start (default: as --flag-node, with "
+                        "dwTablesCrc)")
     s.set_defaults(func=_cmd_push)
     s = sub.add_parser("compare", help="simulate the start strategies and schedule files over a "
                                        "problem's loading cases: tables, figures, broken limits")

@@ -223,7 +223,7 @@ def test_st_parses_with_blark_and_declares_every_drive():
     fb = tree.items[0]
     assert str(fb.name) == "FB_SeqoptStart"
     decl = declared(fb)
-    assert decl["VAR_INPUT"] == ["bStart", "bAbort", "rCycle_s", "rDecel"]
+    assert decl["VAR_INPUT"] == ["bStart", "bAbort", "rCycle_s", "rDecel", "nCheckPerCall"]
     assert decl["VAR_OUTPUT"][:3] == ["D1", "D2", "D3"]
     assert "aTab_D2" in decl["VAR"]
     assert "sample step 2 s" in src and "schedule.json" not in src  # no source: in-memory
@@ -240,7 +240,9 @@ def test_st_tables_hold_the_samples_at_a_fine_step():
     for tab, (name, body) in zip(sampled.tables, tables.items()):
         values = [v.strip() for v in body.split(",")]
         assert len(values) == 2001 and all(real.match(v) for v in values), name
-        assert np.allclose([float(v) for v in values], tab.values, rtol=1e-8, atol=1e-9)
+        # each literal is the REAL the sample rounds to, read back bit-exact
+        assert np.array_equal(np.float32([float(v) for v in values]), np.float32(tab.values))
+        assert np.allclose([float(v) for v in values], tab.values, rtol=1e-7, atol=1e-9)
     blark_parse(elide_tables(src))  # everything else in the fine-step file parses
 
 
@@ -381,7 +383,8 @@ N_PUSH = 41  # 20 s at 0.5 s
 
 @pytest.fixture(scope="module")
 def opcua_server():
-    """An asyncua server on loopback (own thread and loop) with REAL and LREAL arrays."""
+    """An asyncua server on loopback (own thread and loop) with REAL and LREAL arrays and
+    the hand-over's valid flag and checksum (the default names beside ns=IDX;s=tab...)."""
     from asyncua import Server, ua
 
     url = f"opc.tcp://127.0.0.1:{free_port()}/seqopt/"
@@ -399,6 +402,10 @@ def opcua_server():
                               ("tabDouble", ua.VariantType.Double, N_PUSH),
                               ("tabShort", ua.VariantType.Float, 10)):
             var = await plc.add_variable(ua.NodeId(name, idx), name, ua.Variant([0.0] * n, kind))
+            await var.set_writable()
+        for name, value in (("bTablesValid", ua.Variant(False, ua.VariantType.Boolean)),
+                            ("dwTablesCrc", ua.Variant(0, ua.VariantType.UInt32))):
+            var = await plc.add_variable(ua.NodeId(name, idx), name, value)
             await var.set_writable()
         box["stop"] = asyncio.Event()
         box["idx"] = idx

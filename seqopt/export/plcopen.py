@@ -4,6 +4,11 @@ One ``pou`` of ``pouType="functionBlock"``: its interface holds the input, outpu
 constant and local variables (the tables with ``arrayValue`` initial values) and its body
 the same Structured Text statements. The file validates against the TC6 v2.01 schema
 (``tc6_xml_v201.xsd``), so CODESYS, TwinCAT, Beremiz and other PLCopen importers take it.
+The hand-over variables come with it: the valid flag ``bTablesValid`` (initially TRUE) and
+the checksum ``dwTablesCrc`` (a DWORD, initially the CRC-32 of the exported tables) among
+the locals, the table check in the body and its ``nError`` output, so the imported block
+refuses to start from a cleared flag or tables that do not match the checksum as the ST
+one does.
 
 ``creationDateTime`` is required by the schema; to keep the output reproducible it is
 taken from ``SOURCE_DATE_EPOCH`` when set (the reproducible-builds convention) and is

@@ -14,6 +14,22 @@ takes the time as ``calls * rCycle_s``, so it needs only the task's cycle time. 
   ``rCycle_s`` cannot ramp, so the references drop to 0 at once and the drives' own ramps
   apply.
 
+Table hand-over (``seqopt push``): the tables, the valid flag ``bTablesValid`` and the
+checksum ``dwTablesCrc`` are variables of the block's instance, which a push writes in the
+order flag FALSE, tables, checksum, flag TRUE. The block starts only from a complete set:
+
+* a start edge with ``bTablesValid`` FALSE is refused (``nError`` 1);
+* otherwise the block checks the tables first (``bChecking``, ``nCheckPerCall`` values per
+  call, all at once when not positive): it recomputes :func:`tables_crc32` over them and
+  refuses the start when a value is not finite (``nError`` 3) or the result differs from
+  ``dwTablesCrc`` (``nError`` 2); the check ends as soon as the flag drops (``nError`` 1);
+* a flag cleared while the tables run (a push under way) ramps down as an abort does
+  (``nError`` 4); while holding, the final speeds are kept without reading the tables, so
+  a push for the next start leaves a running belt alone.
+
+The exported file's own tables come with the flag set and their checksum, so the block runs
+them as exported. ``nError`` is 0 after a start that passed the check.
+
 Drive names become IEC identifiers through :func:`iec_identifiers`; the same block
 description (:class:`FunctionBlock`) is rendered here as text and by
 :mod:`seqopt.export.plcopen` as PLCopen XML.
@@ -23,12 +39,17 @@ from __future__ import annotations
 
 import re
 import unicodedata
+import zlib
 from dataclasses import dataclass
+
+import numpy as np
 
 from seqopt.export.tables import SampledSchedule
 
 FB_NAME = "FB_SeqoptStart"
 TABLE_PREFIX = "aTab_"
+FLAG_NAME = "bTablesValid"
+CHECKSUM_NAME = "dwTablesCrc"
 _VALUES_PER_LINE = 8
 
 # IEC 61131-3 (3rd ed., Annex C) keywords, elementary and generic type names, standard
@@ -65,9 +86,36 @@ _TYPES = ("BOOL|BYTE|WORD|DWORD|LWORD|SINT|INT|DINT|LINT|USINT|UINT|UDINT|ULINT|
 _CONVERSION = re.compile(rf"^(?:(?:{_TYPES})_TO_(?:{_TYPES})|TRUNC_(?:{_TYPES})|TO_(?:{_TYPES}))$")
 
 # the block's own variables: a drive may not take these names
-INTERNAL_NAMES = ("bStart", "bAbort", "rCycle_s", "rDecel", "bBusy", "bDone", "bAborted",
-                  "rTime_s", "N_LAST", "R_STEP_S", "bStartPrev", "nState", "nCycles", "nIdx",
-                  "rFrac", "rStepDown", "bMoving")
+INTERNAL_NAMES = ("bStart", "bAbort", "rCycle_s", "rDecel", "nCheckPerCall", "bBusy", "bDone",
+                  "bAborted", "bChecking", "nError", "rTime_s", "N_LAST", "N_VALUES",
+                  "R_STEP_S", FLAG_NAME, CHECKSUM_NAME, "bStartPrev", "nState", "nCycles",
+                  "nIdx", "rFrac", "rStepDown", "bMoving", "nChk", "nChkEnd", "nTab", "nPos",
+                  "nBit", "nExp", "rVal", "rAbs", "rMant", "dwWord", "dwCrc")
+
+# the smallest normal and the largest finite REAL, as the checksum's ST twin spells them
+_REAL_MIN_NORMAL = "1.17549435E-38"
+_REAL_MAX = "3.40282347E+38"
+
+
+def real_words(values) -> np.ndarray:
+    """The 32-bit words the checksum covers: each value as the REAL (IEEE 754 binary32) it
+    is written as, its bit pattern, with zero of either sign and subnormals counted as 0.
+    A value that is not finite as a REAL is a ValueError."""
+    f = np.asarray(values, dtype=np.float64).astype(np.float32)
+    if not np.all(np.isfinite(f)):
+        raise ValueError("a table value is not finite as a REAL")
+    words = f.view(np.uint32).copy()
+    words[np.abs(f) < np.float32(float(_REAL_MIN_NORMAL))] = 0
+    return words
+
+
+def tables_crc32(tables) -> int:
+    """The tables' checksum: CRC-32 (the zlib / IEEE 802.3 polynomial, reflected, initial
+    and final value 16#FFFFFFFF) over :func:`real_words` of every table in order, each word
+    least significant byte first. The function block's check recomputes the same value in
+    ST (bitwise, 32 shifts per value), so this is the one definition."""
+    data = b"".join(real_words(t).astype("<u4").tobytes() for t in tables)
+    return zlib.crc32(data) & 0xFFFFFFFF
 
 
 def is_keyword(name: str) -> bool:
@@ -111,9 +159,14 @@ def iec_identifiers(names: list[str], reserved=INTERNAL_NAMES) -> list[str]:
     return out
 
 
-def real_literal(x: float) -> str:
+def real_literal(x: float, as_real: bool = False) -> str:
     """An IEC REAL literal of ``x`` to 9 significant digits (enough to give back the same
-    32-bit REAL), always with a decimal point: ``5.0``, ``0.05``, ``1.5E-07``."""
+    32-bit REAL), always with a decimal point: ``5.0``, ``0.05``, ``1.5E-07``. With
+    ``as_real`` the digits are those of ``x`` rounded to a REAL first, so the literal reads
+    back as exactly that REAL (the value a push writes and the checksum covers), however
+    the compiler parses it."""
+    if as_real:
+        x = float(np.float32(x))
     mantissa, _, exp = f"{float(x):.9g}".partition("e")
     if "." not in mantissa:
         mantissa += ".0"
@@ -175,6 +228,9 @@ def header_lines(sampled: SampledSchedule, idents: list[str], name: str) -> list
         f"{max(t.max_error for t in sampled.tables):.3g} (table units)",
         "call once per task cycle with rCycle_s = the task cycle time in s;",
         "rising bStart runs the tables, the final speeds are held, bAbort ramps to 0.",
+        f"a start needs {FLAG_NAME} TRUE and the tables' CRC-32 equal to {CHECKSUM_NAME} "
+        "(else nError says why);",
+        f"seqopt push clears {FLAG_NAME}, writes the tables and {CHECKSUM_NAME}, then sets it.",
         "drives:",
     ]
     for tab, ident in zip(sampled.tables, idents):
@@ -185,21 +241,117 @@ def header_lines(sampled: SampledSchedule, idents: list[str], name: str) -> list
 
 
 def _body(idents: list[str]) -> str:
-    """The statements: edge detection, the state machine, one interpolation per drive."""
+    """The statements: edge detection, the table check, the state machine, one
+    interpolation per drive."""
     def per_drive(template: str) -> str:
-        return "\n".join(template.format(o=i, a=TABLE_PREFIX + i) for i in idents)
+        return "\n".join(template.format(o=i, a=TABLE_PREFIX + i, k=k)
+                         for k, i in enumerate(idents))
 
-    return f"""(* a rising edge of bStart starts from t = 0, unless an abort is pending *)
+    return f"""(* a rising edge of bStart checks the tables, then runs them from t = 0, unless an
+   abort is pending; without the valid flag the start is refused *)
 IF bStart AND NOT bStartPrev AND NOT bAbort AND nState = 0 THEN
-    nState := 1;
-    nCycles := 0;
-    nIdx := 0;
     bAborted := FALSE;
+    IF {FLAG_NAME} THEN
+        nState := 4;
+        nError := 0;
+        nChk := 0;
+        dwCrc := 16#FFFFFFFF;
+    ELSE
+        nError := 1;
+    END_IF;
 END_IF;
 bStartPrev := bStart;
 IF bAbort AND (nState = 1 OR nState = 2) THEN
     nState := 3;
     bAborted := TRUE;
+END_IF;
+IF bAbort AND nState = 4 THEN
+    (* nothing moves yet: an abort during the check ends it *)
+    nState := 0;
+    bAborted := TRUE;
+END_IF;
+(* a cleared flag means a push is replacing the tables *)
+IF NOT {FLAG_NAME} AND nState = 4 THEN
+    nState := 0;
+    nError := 1;
+END_IF;
+IF NOT {FLAG_NAME} AND nState = 1 THEN
+    nState := 3;
+    bAborted := TRUE;
+    nError := 4;
+END_IF;
+
+IF nState = 4 THEN
+    (* CRC-32 over the tables' REAL bit patterns (seqopt.export.st.tables_crc32) *)
+    IF nCheckPerCall <= 0 OR nCheckPerCall >= N_VALUES - nChk THEN
+        nChkEnd := N_VALUES;
+    ELSE
+        nChkEnd := nChk + nCheckPerCall;
+    END_IF;
+    WHILE nChk < nChkEnd AND nError = 0 DO
+        nTab := nChk / (N_LAST + 1);
+        nPos := nChk - nTab * (N_LAST + 1);
+        CASE nTab OF
+{per_drive("            {k}: rVal := {a}[nPos];")}
+        ELSE
+            rVal := 0.0;
+        END_CASE;
+        rAbs := ABS(rVal);
+        IF NOT (rAbs <= {_REAL_MAX}) THEN
+            nError := 3;
+        ELSIF rAbs < {_REAL_MIN_NORMAL} THEN
+            (* zero of either sign, or subnormal *)
+            dwWord := 16#00000000;
+        ELSE
+            (* rAbs = rMant * 2^(nExp - 150) with rMant a whole number in [2^23, 2^24);
+               scaling by powers of 2 is exact, so rMant and nExp are the REAL's own *)
+            rMant := rAbs;
+            nExp := 150;
+            WHILE rMant >= 4294967296.0 DO
+                rMant := rMant * 0.00390625;
+                nExp := nExp + 8;
+            END_WHILE;
+            WHILE rMant >= 16777216.0 DO
+                rMant := rMant * 0.5;
+                nExp := nExp + 1;
+            END_WHILE;
+            WHILE rMant < 32768.0 DO
+                rMant := rMant * 256.0;
+                nExp := nExp - 8;
+            END_WHILE;
+            WHILE rMant < 8388608.0 DO
+                rMant := rMant * 2.0;
+                nExp := nExp - 1;
+            END_WHILE;
+            dwWord := SHL(DINT_TO_DWORD(nExp), 23)
+                      OR (DINT_TO_DWORD(REAL_TO_DINT(rMant)) AND 16#007FFFFF);
+            IF rVal < 0.0 THEN
+                dwWord := dwWord OR 16#80000000;
+            END_IF;
+        END_IF;
+        (* the word least significant bit first: the reflected CRC-32 of its 4 bytes *)
+        dwCrc := dwCrc XOR dwWord;
+        FOR nBit := 1 TO 32 DO
+            IF (dwCrc AND 16#00000001) <> 16#00000000 THEN
+                dwCrc := SHR(dwCrc, 1) XOR 16#EDB88320;
+            ELSE
+                dwCrc := SHR(dwCrc, 1);
+            END_IF;
+        END_FOR;
+        nChk := nChk + 1;
+    END_WHILE;
+    IF nError <> 0 THEN
+        nState := 0;
+    ELSIF nChk >= N_VALUES THEN
+        IF (dwCrc XOR 16#FFFFFFFF) = {CHECKSUM_NAME} THEN
+            nState := 1;
+            nCycles := 0;
+            nIdx := 0;
+        ELSE
+            nError := 2;
+            nState := 0;
+        END_IF;
+    END_IF;
 END_IF;
 
 IF nState = 1 THEN
@@ -210,7 +362,9 @@ IF nState = 1 THEN
         nIdx := nIdx + 1;
     END_WHILE;
     IF nIdx >= N_LAST THEN
+        (* past the last sample: the final speeds, held without reading the tables again *)
         nState := 2;
+{per_drive("        {o} := {a}[N_LAST];")}
     END_IF;
 END_IF;
 
@@ -222,9 +376,6 @@ IF nState = 1 THEN
         rFrac := 1.0;
     END_IF;
 {per_drive("    {o} := {a}[nIdx] + ({a}[nIdx + 1] - {a}[nIdx]) * rFrac;")}
-ELSIF nState = 2 THEN
-    (* past the last sample: hold the final speeds *)
-{per_drive("    {o} := {a}[N_LAST];")}
 ELSIF nState = 3 THEN
     (* abort: ramp every reference to 0 at rDecel; without a usable rate, stop at once *)
     rStepDown := rDecel * rCycle_s;
@@ -243,11 +394,13 @@ ELSIF nState = 3 THEN
     IF NOT bMoving THEN
         nState := 0;
     END_IF;
-ELSE
+ELSIF nState <> 2 THEN
+    (* idle or checking: no speed *)
 {per_drive("    {o} := 0.0;")}
 END_IF;
 bBusy := nState = 1;
 bDone := nState = 2;
+bChecking := nState = 4;
 """
 
 
@@ -262,6 +415,8 @@ def function_block(sampled: SampledSchedule, name: str = FB_NAME) -> FunctionBlo
         Var("rCycle_s", "REAL", "0.01", "task cycle time, s"),
         Var("rDecel", "REAL", real_literal(sampled.default_decel()),
             f"abort deceleration, {unit} per s"),
+        Var("nCheckPerCall", "DINT", "1000",
+            "table values checked per call before a start (all at once if not positive)"),
     ]
     outputs = [Var(i, "REAL",
                    comment=comment_text(f"speed reference of drive '{t.name}', {unit}"))
@@ -270,16 +425,28 @@ def function_block(sampled: SampledSchedule, name: str = FB_NAME) -> FunctionBlo
         Var("bBusy", "BOOL", comment="running the tables"),
         Var("bDone", "BOOL", comment="tables finished, holding the final speeds"),
         Var("bAborted", "BOOL", comment="aborted: ramping down or stopped"),
+        Var("bChecking", "BOOL", comment="checking the tables before a start"),
+        Var("nError", "INT", "0", "why the last start was refused or ended: 0 none, 1 "
+            f"{FLAG_NAME} not set, 2 checksum differs from {CHECKSUM_NAME}, 3 a table "
+            f"value not finite, 4 {FLAG_NAME} cleared while running (ramped down)"),
         Var("rTime_s", "REAL", comment="time since the start, s"),
     ]
     constants = [
         Var("N_LAST", "DINT", str(n), "index of the last sample"),
+        Var("N_VALUES", "DINT", str(len(sampled.tables) * (n + 1)), "values in all tables"),
         Var("R_STEP_S", "REAL", real_literal(sampled.dt_s), "sample step, s"),
     ]
     tables = [Var(TABLE_PREFIX + i, "ARRAY",
                   comment=comment_text(f"drive '{t.name}' speed table, {unit}"),
-                  values=tuple(real_literal(v) for v in t.values))
+                  values=tuple(real_literal(v, as_real=True) for v in t.values))
               for t, i in zip(sampled.tables, idents)]
+    crc = tables_crc32([t.values for t in sampled.tables])
+    handover = [
+        Var(FLAG_NAME, "BOOL", "TRUE", "the tables are complete (seqopt push clears it "
+            "first and sets it last)"),
+        Var(CHECKSUM_NAME, "DWORD", f"16#{crc:08X}", "CRC-32 of the tables' REAL values "
+            "(seqopt push writes it after the tables)"),
+    ]
     state = [
         Var("bStartPrev", "BOOL", comment="bStart in the previous call"),
         Var("nState", "INT", "0", "0 idle, 1 running, 2 holding, 3 aborting"),
@@ -288,9 +455,21 @@ def function_block(sampled: SampledSchedule, name: str = FB_NAME) -> FunctionBlo
         Var("rFrac", "REAL", comment="position inside the interval, 0..1"),
         Var("rStepDown", "REAL", comment="abort ramp per call"),
         Var("bMoving", "BOOL", comment="a reference is still above 0"),
+        Var("nChk", "DINT", "0", "table values checked so far"),
+        Var("nChkEnd", "DINT", "0", "values checked by the end of this call"),
+        Var("nTab", "DINT", "0", "table of the value in the check"),
+        Var("nPos", "DINT", "0", "index of the value in its table"),
+        Var("nBit", "INT", "0", "CRC bit step"),
+        Var("nExp", "DINT", "0", "biased exponent of the value"),
+        Var("rVal", "REAL", comment="value in the check"),
+        Var("rAbs", "REAL", comment="its magnitude"),
+        Var("rMant", "REAL", comment="its significand as a whole number"),
+        Var("dwWord", "DWORD", comment="its IEEE 754 bit pattern"),
+        Var("dwCrc", "DWORD", comment="CRC-32 so far"),
     ]
     return FunctionBlock(name=name, header=header_lines(sampled, idents, name), inputs=inputs,
-                         outputs=outputs, constants=constants, locals=tables + state,
+                         outputs=outputs, constants=constants,
+                         locals=tables + handover + state,
                          body=_body(idents))
 
 
