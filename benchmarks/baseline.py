@@ -254,15 +254,20 @@ def _start_point(lp, stage: _Stage, log):
     if best_strategy is not None:
         name, sched, _ = best_strategy(lp, stage.compiled, stage.settle, log)
         return name, breakpoint_rows(sched), (3 if K > 1 else 1) * len(stage.compiled)
-    from seqopt.errors import InputError
+    from seqopt.errors import InputError, SeqoptError
     from seqopt.limits import check_limits
     from seqopt.optimise.objective import objective_of_runs
     from seqopt.strategies import make_schedule, wave_delays
 
     scheds = {"concurrent": lp.reference_schedule()}
+    delays = None
     if K > 1:
         first = lp.problem.loading[0]
-        delays = [d.travel_time_s for d in wave_delays(lp.model, first, stage.elements)]
+        try:
+            delays = [d.travel_time_s for d in wave_delays(lp.model, first, stage.elements)]
+        except SeqoptError as exc:  # a mesh too coarse to time the fronts
+            log(f"  sequenced starts: no delays on this mesh ({exc})")
+    if delays is not None:
         for name in ("sequenced-accel", "sequenced-breakaway"):
             try:
                 scheds[name] = make_schedule(lp.model, name, delays, lp.problem.start.duration_s)

@@ -210,7 +210,7 @@ def _cmd_simulate(args) -> int:
     import time
 
     from seqopt.schema import load_model
-    from seqopt.simulate import save_result, simulate
+    from seqopt.simulate import save_result, simulate, slack_summary
 
     from seqopt.io import cannot_write
 
@@ -237,6 +237,9 @@ def _cmd_simulate(args) -> int:
         print(f"belt tension {b['min_tension_N'] / 1e3:.1f} .. {b['max_tension_N'] / 1e3:.1f} kN; "
               f"take-up travel {tk['min_travel_m']:.3f} .. {tk['max_travel_m']:.3f} m"
               + ("  HIT STOP" if tk["hit_stop"] else ""))
+        slack = slack_summary(met["slack"])
+        if slack:
+            print(slack)
         for d in met["drives"]:
             print(f"  {d['name']}: traction {d['min_traction_N'] / 1e3:.1f} .. "
                   f"{d['max_traction_N'] / 1e3:.1f} kN, running {d['running_traction_N'] / 1e3:.1f} kN")

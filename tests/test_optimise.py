@@ -328,3 +328,40 @@ def test_each_listed_shape_is_tried_and_the_best_stands(tmp_path):
     value = float(next(n for n in res.notes if n.startswith(f"shape {other}:"))
                   .split("objective ")[1].split(",")[0])
     assert res.objective_value <= value
+
+
+def test_element_shifts_carry_the_fine_mesh_margin_to_the_coarse_points():
+    """At the schedule they are measured on, the coarse NLP's shifted margin at each point
+    is no larger than the fine mesh's worst margin around it, the shifts are never
+    negative, and a limit where the coarse mesh is the tighter one gets none."""
+    from seqopt.limits import path_limits, signals_of_run
+    from seqopt.optimise.solve import element_shifts
+    from seqopt.optimise.transcription import point_layout
+
+    lp = load_problem(SMOKE)
+    opt = lp.problem.solver
+    sched = lp.reference_schedule()
+    coarse = [simulate(lp.model, sched, c, elements=8, settle_s=2.0) for c in lp.problem.loading]
+    fine = [simulate(lp.model, sched, c, elements=24, settle_s=2.0) for c in lp.problem.loading]
+    T = breakpoint_rows(sched)
+    Ts = lp.problem.start.duration_s
+    mesh = PhaseMesh.from_breakpoints(T, Ts, Ts + 2.0, opt.interval_s)
+    shifts = element_shifts(lp, mesh, sched, opt, coarse, fine)
+    assert shifts, "the meshes disagree somewhere"
+    tau, _ = radau_matrices(opt.degree)
+    t_pts = point_layout(mesh, tau, opt.limit_points).times(mesh, T)
+    for rc, rf in zip(coarse, fine):
+        pls_c, pls_f = path_limits(lp, rc.mesh), path_limits(lp, rf.mesh)
+        for i, (pc, pf) in enumerate(zip(pls_c, pls_f)):
+            mc = np.asarray(pc.margin(signals_of_run(rc)), float) / pc.size[:, None]
+            mf = np.asarray(pf.margin(signals_of_run(rf)), float) / pf.size[:, None]
+            if mc.shape != mf.shape:
+                mc, mf = mc.min(axis=0, keepdims=True), mf.min(axis=0, keepdims=True)
+            at = np.vstack([np.interp(t_pts, rc.t_s, row) for row in mc])
+            shift = shifts.get((rc.mesh.loading, i), np.zeros_like(at))
+            assert shift.shape == at.shape and (shift >= 0).all()
+            fine_at = np.vstack([np.interp(t_pts, rf.t_s, row) for row in mf])
+            # the shifted margin never exceeds the fine mesh's at the point itself
+            assert (at - shift <= fine_at + 1e-9).all()
+            # where the coarse margin is the smaller everywhere near a point, no shift
+            assert (shift[at <= np.minimum(fine_at, mf.min(axis=1, keepdims=True))] == 0).all()

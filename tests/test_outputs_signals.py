@@ -318,10 +318,12 @@ MEMORY_CASES = [
      lambda t: ["simulate", _tiny_elements_model(t), "--quiet", "--out", t / "o"],
      ["discretisation", "4000000 elements"]),
     ("memory-model-mesh-delays", lambda t: ["delays", _tiny_elements_model(t)],
-     ["discretisation", "GiB"]),
+     ["discretisation", "4000000 elements"]),
     ("memory-model-mesh-schedule",
      lambda t: ["schedule", _tiny_elements_model(t), "--strategy", "sequenced-accel"],
-     ["discretisation", "GiB"]),
+     ["discretisation", "4000000 elements"]),
+    ("memory-model-mesh-static", lambda t: ["static", _tiny_elements_model(t)],
+     ["discretisation", "4000000 elements"]),
 ]
 
 CASES = OUT_CASES + FLAG_CASES + MEMORY_CASES

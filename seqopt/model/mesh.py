@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from seqopt.errors import InputError
-from seqopt.schema.model import ConveyorModel, flight_is_loaded, loading_fill
+from seqopt.schema.model import MAX_ELEMENTS, ConveyorModel, flight_is_loaded, loading_fill
 
 
 @dataclass(frozen=True)
@@ -78,7 +78,12 @@ def element_count(model: ConveyorModel, elements: int | None = None) -> int:
     d = model.discretisation
     if d.elements is not None:
         return d.elements
-    return max(4, int(round(model.loop_length_m / d.element_length_m)))
+    n = max(4, int(round(model.loop_length_m / d.element_length_m)))
+    if n > MAX_ELEMENTS:
+        raise InputError("", "discretisation.element_length_m",
+                         f"{d.element_length_m} m gives {n} elements over the "
+                         f"{model.loop_length_m:.0f} m loop; at most {MAX_ELEMENTS}")
+    return n
 
 
 def _flight_at(model: ConveyorModel, s_m: float):

@@ -12,8 +12,9 @@ One loop (:func:`optimise`):
 4. simulate the optimum forward on the problem's mesh (and on the NLP's, when that is
    coarser) and check every limit (:func:`verify`);
 5. if the check fails, refine and re-solve from the optimum: where the NLP's own mesh
-   agrees with its forward run but the problem's mesh does not, in elements (the NLP moves
-   to the problem's mesh); otherwise in time, doubling the intervals of the phases where
+   agrees with its forward run but the problem's mesh does not, in elements (first the
+   coarse NLP's limits shifted by what the problem's mesh loses against it,
+   :func:`element_shifts`, then the NLP on the problem's mesh); otherwise in time, doubling the intervals of the phases where
    the forward run breaks a limit or the collocation and the forward run disagree most.
    Between rounds the phases follow the optimum's breakpoints;
 6. with ``split_ties``, a verified optimum whose tied breakpoints pull apart (their
@@ -34,8 +35,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from seqopt.errors import ComputationError, InputError
-from seqopt.limits import check_limits, drive_distance_spread
+from seqopt.errors import ComputationError, InputError, SeqoptError
+from seqopt.limits import check_limits, drive_distance_spread, path_limits
 from seqopt.optimise.objective import objective_of_runs
 from seqopt.optimise.transcription import (PhaseMesh, StartNLP, breakpoint_rows,
                                            point_layout, radau_matrices)
@@ -115,10 +116,15 @@ def best_strategy(lp: LoadedProblem, compiled: dict, settle_s: float, log):
     from seqopt.strategies import make_schedule, wave_delays
 
     scheds = {"concurrent": lp.reference_schedule()}
+    delays = None
     if len(lp.model.drives) > 1:
         first = lp.problem.loading[0]
-        delays = [d.travel_time_s for d in wave_delays(lp.model, first,
-                                                       compiled[first].mesh.n_elements)]
+        try:
+            delays = [d.travel_time_s for d in wave_delays(lp.model, first,
+                                                           compiled[first].mesh.n_elements)]
+        except SeqoptError as exc:  # a mesh too coarse to time the fronts
+            log(f"  sequenced starts: no delays on this mesh ({exc})")
+    if delays is not None:
         for name in ("sequenced-accel", "sequenced-breakaway"):
             try:
                 scheds[name] = make_schedule(lp.model, name, delays, lp.problem.start.duration_s)
@@ -247,13 +253,15 @@ def peak_rows(lp, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOptions,
 
 
 def solve_nlp(lp, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOptions,
-              warm: bool, stage: str, progress=None, rows=None) -> _Solved:
-    """Build the NLP on ``mesh``, start it at ``schedule`` and its forward ``runs``, and
-    solve it; raise :class:`ComputationError` if IPOPT does not converge."""
+              warm: bool, stage: str, progress=None, rows=None, shifts=None) -> _Solved:
+    """Build the NLP on ``mesh`` (its limits shifted by ``shifts``, see
+    :func:`element_shifts`), start it at ``schedule`` and its forward ``runs``, and solve
+    it; raise :class:`ComputationError` if IPOPT does not converge."""
     import casadi as ca
 
     t0 = time.perf_counter()
-    nlp = StartNLP(lp, list(compiled.values()), mesh, schedule, opt, peak_rows=rows)
+    nlp = StartNLP(lp, list(compiled.values()), mesh, schedule, opt, peak_rows=rows,
+                   limit_shifts=shifts)
     w0 = nlp.with_slacks(nlp.project(nlp.initial_guess(schedule, runs)))
     with _Interrupt() as interrupt:
         cb = _iteration_callback(nlp, stage, progress, interrupt)
@@ -321,6 +329,53 @@ def verify(lp: LoadedProblem, sched: Schedule, colloc_peak_N: float,
         "elements": results[0].mesh.n_elements,
         "mismatches": mismatches,
     }
+
+
+def element_shifts(lp: LoadedProblem, mesh: PhaseMesh, schedule: Schedule, opt: SolverOptions,
+                   nlp_runs, target_runs) -> dict:
+    """How much more margin each limit row of the NLP's coarser element mesh must keep at
+    each of its points so that the limit holds on the problem's mesh.
+
+    Per (loading case, limit index in :func:`seqopt.limits.path_limits`): rows x points
+    of the NLP on ``mesh`` at ``schedule``, in units of each row's size. A point's shift
+    is the row's margin there in the forward run on the NLP's mesh (``nlp_runs``) less its
+    smallest margin on the problem's mesh (``target_runs``) between the point's neighbours
+    in time, both runs of ``schedule``; never negative. Element rows (tensions) differ in
+    number between the meshes and share one shift per point, from their worst rows. At
+    ``schedule`` the shifted coarse margin at each point is then the fine mesh's worst
+    margin around it: the shift binds where the fine mesh comes near a limit that the
+    coarse one keeps clear of (the dips at the drives' acceleration steps, which the finer
+    mesh resolves more sharply) and nowhere else. The points move with the phases, so a
+    shift stays with the breakpoint it belongs to."""
+    from seqopt.limits import signals_of_run
+
+    tau, _ = radau_matrices(opt.degree)
+    t_pts = point_layout(mesh, tau, opt.limit_points).times(mesh, breakpoint_rows(schedule))
+    grid = np.unique(t_pts)
+    at = np.searchsorted(grid, t_pts)
+    lo = grid[np.maximum(at - 1, 0)]
+    hi = grid[np.minimum(at + 1, len(grid) - 1)]
+    out = {}
+    for rc, rt in zip(nlp_runs, target_runs):
+        case = rc.mesh.loading
+        sig_c, sig_t = signals_of_run(rc), signals_of_run(rt)
+        t = rc.t_s
+        for i, (pc, pt) in enumerate(zip(path_limits(lp, rc.mesh), path_limits(lp, rt.mesh))):
+            mc = np.asarray(pc.margin(sig_c), float) / pc.size[:, None]
+            mt = np.asarray(pt.margin(sig_t), float) / pt.size[:, None]
+            mt = np.vstack([np.interp(t, rt.t_s, row) for row in mt])
+            if mc.shape != mt.shape:
+                mc, mt = mc.min(axis=0, keepdims=True), mt.min(axis=0, keepdims=True)
+            at_pts = np.vstack([np.interp(t_pts, t, row) for row in mc])
+            fine = np.empty_like(at_pts)
+            for p in range(len(t_pts)):
+                window = (t >= lo[p]) & (t <= hi[p])
+                fine[:, p] = (mt[:, window].min(axis=1) if window.any()
+                              else [np.interp(t_pts[p], t, row) for row in mt])
+            shift = np.maximum(at_pts - fine, 0.0)
+            if np.any(shift > 0):
+                out[(case, i)] = shift
+    return out
 
 
 def check_feasible_at_rest(lp: LoadedProblem) -> None:
@@ -506,6 +561,8 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
     rounds: list[Round] = []
     notes: list[str] = []
     extra_rows = None
+    shifts = None        # limit shifts for the NLP's coarser element mesh
+    shift_rounds = 0
     best = None   # the best verified (objective, schedule, verification, results) so far
     warm = False
     if len(nlp_c) > 1 and opt.case_continuation:
@@ -529,7 +586,7 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
         rows = peak_rows(lp, mesh, sched, runs, opt, also=extra_rows)
         try:
             solved = solve_nlp(lp, nlp_c, mesh, sched, runs, opt, warm=warm or r > 0,
-                               stage=stage, progress=progress, rows=rows)
+                               stage=stage, progress=progress, rows=rows, shifts=shifts)
         except ComputationError as exc:
             if best is None:
                 raise
@@ -579,14 +636,28 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
             # tied breakpoints the optimum pulls apart: let them pass each other
             mesh = PhaseMesh.from_groups(groups, T, mesh.Ts, mesh.t_end, opt.interval_s)
             rounds[-1].refined = "order: tied breakpoints split"
+        elif ver_nlp["passed"] and nlp_c is not target and \
+                shift_rounds < opt.element_shift_rounds:
+            # the coarse mesh agrees with itself but not with the problem's: keep it, with
+            # its limits shifted by the difference the two meshes' forward runs show
+            shift_rounds += 1
+            # the same phases (ties kept unless split_ties): only the limits change
+            kept = groups if opt.split_ties else mesh.groups
+            mesh = PhaseMesh.from_groups(kept, T, mesh.Ts, mesh.t_end, opt.interval_s)
+            shifts = {}
+            rounds[-1].refined = (f"limits: shifted by the forward runs on {n_nlp} and "
+                                  f"{n_target} elements")
         elif ver_nlp["passed"] and nlp_c is not target:
             n_nlp, nlp_c = n_target, target
+            shifts = None
             mesh = PhaseMesh.from_groups(groups, T, mesh.Ts, mesh.t_end, opt.interval_s)
             runs = results
             rounds[-1].refined = f"elements: {rounds[-1].elements} -> {n_target}"
         else:
             mesh, what = _refine_in_time(nlp, w, mesh, groups, runs, opt, ver_nlp)
             rounds[-1].refined = what
+        if shifts is not None:  # on the next mesh, from this optimum
+            shifts = element_shifts(lp, mesh, found, opt, runs, results)
         log(f"  then {rounds[-1].refined}")
     if best is not None:
         value, sched, ver, results = best

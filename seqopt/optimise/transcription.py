@@ -222,12 +222,17 @@ class StartNLP:
     """
 
     def __init__(self, lp, cases: list[CompiledModel], mesh: PhaseMesh, reference: Schedule,
-                 options, peak_rows: list[np.ndarray] | None = None):
+                 options, peak_rows: list[np.ndarray] | None = None,
+                 limit_shifts: dict | None = None):
         """``peak_rows``: per case, a boolean mask (elements x points, collocation points
         then extra points) of the instants where a peak term's epigraph rows are imposed;
-        default all (see :func:`seqopt.optimise.solve.peak_rows`)."""
+        default all (see :func:`seqopt.optimise.solve.peak_rows`). ``limit_shifts``: per
+        (loading case, index of the limit in :func:`seqopt.limits.path_limits`), how much
+        more margin its rows must keep at each point (rows x points, or one row for all),
+        in units of the row's size (see :func:`seqopt.optimise.solve.element_shifts`)."""
         import casadi as ca
 
+        self.limit_shifts = limit_shifts or {}
 
         self.peak_rows = peak_rows
         self._eval = None
@@ -547,13 +552,18 @@ class StartNLP:
         self.slacks = []
         terms = {t.name for t in objective_terms(self.lp)}
         for case in self.cases:
-            for pl in path_limits(self.lp, case.compiled.mesh):
+            loading = case.compiled.mesh.loading
+            for i, pl in enumerate(path_limits(self.lp, case.compiled.mesh)):
                 if not pl.imposed:
                     continue
                 if pl.name == "max_tension" and "peak_tension" in terms:
                     continue  # the peak variable carries the rating: tension <= peak <= rating
                 margin = pl.margin(case.signals)
                 rows = margin / self.ca.repmat(self.ca.DM(pl.size), 1, margin.shape[1])
+                shift = self.limit_shifts.get((loading, i))
+                if shift is not None:
+                    shift = np.broadcast_to(np.asarray(shift, float), margin.shape)
+                    rows = rows - self.ca.DM(shift)
                 if self.opt.elastic_weight > 0:
                     # elastic: the limit may give by a slack the objective pays for, so
                     # that a warm start that breaks it is a feasible start

@@ -69,8 +69,6 @@ def render_report(comp: Comparison, title: str | None = None) -> dict[str, bytes
 
 def write_report(comp: Comparison, out_dir: str | Path, title: str | None = None) -> list[Path]:
     """Render the report and write its files into ``out_dir``; returns their paths."""
-    from seqopt.io import write_bytes_atomic
+    from seqopt.io import write_set
 
-    files = render_report(comp, title)
-    out = Path(out_dir)
-    return [write_bytes_atomic(out / name, data) for name, data in files.items()]
+    return write_set(out_dir, render_report(comp, title))

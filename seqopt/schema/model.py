@@ -21,6 +21,8 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 MAX_LENGTH_M = 1.0e5
 MAX_FORCE_N = 1.0e8
 MAX_MASS_KG = 1.0e7
+MAX_ELEMENTS = 20000
+"""Most elements a mesh may have (a model's, a problem's or a command line's)."""
 
 PLC_RESOLUTION_S = 1.0e-3
 """Time resolution of a drive's start profile, s: the PLC's 1 ms. Computed breakpoints are
@@ -490,7 +492,7 @@ class DragRamp(Strict):
 class Discretisation(Strict):
     """Default mesh of the loop; overridable on the command line."""
 
-    elements: Annotated[int, Field(ge=4, le=20000)] | None = None
+    elements: Annotated[int, Field(ge=4, le=MAX_ELEMENTS)] | None = None
     element_length_m: Annotated[float, Field(gt=0, le=1000.0)] | None = None
 
     @model_validator(mode="after")

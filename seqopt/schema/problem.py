@@ -29,7 +29,7 @@ from typing import Annotated, Literal
 from pydantic import Field, model_validator
 
 from seqopt.errors import InputError
-from seqopt.schema.model import PLC_RESOLUTION_S, ConveyorModel, Strict
+from seqopt.schema.model import MAX_ELEMENTS, PLC_RESOLUTION_S, ConveyorModel, Strict
 
 
 class StartSpec(Strict):
@@ -122,8 +122,10 @@ class SolverOptions(Strict):
       with them split (off by default: on the 1 km problem it took 30 s more and the
       drives came back together, 0.13 % lower from the finer mesh alone);
     * continuation: the first NLP on ``coarse_elements`` elements when the problem's mesh
-      is finer; the loop refines elements only when the forward check on the problem's
-      mesh fails where the check on the NLP's mesh passes;
+      is finer. When the forward check on the problem's mesh fails where the check on
+      the NLP's mesh passes, the loop first re-solves on the coarse mesh with each limit
+      shifted by the margin the problem's mesh loses against it at the optimum (up to
+      ``element_shift_rounds`` times), then moves the NLP to the problem's mesh;
     * the loop: at most ``max_rounds`` solves, each followed by a forward simulation;
       with several loading cases and ``case_continuation``, first the first case alone,
       then every case from its optimum (on the 1 km problem, full and empty belt: 329
@@ -152,7 +154,8 @@ class SolverOptions(Strict):
     split_ties: bool = False
     elastic_weight: Annotated[float, Field(ge=0)] = 10.0
     peak_rows_fraction: Annotated[float, Field(ge=0, lt=1)] = 0.7
-    coarse_elements: Annotated[int, Field(ge=4, le=20000)] = 40
+    coarse_elements: Annotated[int, Field(ge=4, le=MAX_ELEMENTS)] = 40
+    element_shift_rounds: Annotated[int, Field(ge=0, le=10)] = 2
     max_rounds: Annotated[int, Field(ge=1, le=20)] = 3
     case_continuation: bool = True
     expand: bool = False
@@ -171,7 +174,7 @@ class Problem(Strict):
     model: Annotated[str, Field(min_length=1, max_length=500)]
     loading: Annotated[list[Annotated[str, Field(min_length=1, max_length=64)]],
                        Field(min_length=1, max_length=20)]
-    elements: Annotated[int, Field(ge=4, le=20000)] | None = None
+    elements: Annotated[int, Field(ge=4, le=MAX_ELEMENTS)] | None = None
     start: StartSpec
     limits: Limits = Limits()
     objective: Objective = Objective()
