@@ -14,8 +14,9 @@ One loop (:func:`optimise`):
 5. if the check fails, refine and re-solve from the optimum: where the NLP's own mesh
    agrees with its forward run but the problem's mesh does not, in elements (first the
    coarse NLP's limits shifted by what the problem's mesh loses against it,
-   :func:`element_shifts`, then the NLP on the problem's mesh); otherwise in time, doubling the intervals of the phases where
-   the forward run breaks a limit or the collocation and the forward run disagree most.
+   :func:`element_shifts`, then the NLP on the problem's mesh); otherwise in time,
+   doubling the intervals of the phases where the forward run breaks a limit or the
+   collocation and the forward run disagree most.
    Between rounds the phases follow the optimum's breakpoints;
 6. with ``split_ties``, a verified optimum whose tied breakpoints pull apart (their
    offsets' multipliers, :func:`_regrouped`) is re-solved with them split. The loop
