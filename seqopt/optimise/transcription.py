@@ -233,7 +233,6 @@ class StartNLP:
         import casadi as ca
 
         self.limit_shifts = limit_shifts or {}
-
         self.peak_rows = peak_rows
         self._eval = None
 
