@@ -140,14 +140,6 @@ def _schedule_for(model, args):
                          getattr(args, "duration_s", None), args.elements)
 
 
-def _check_out_dir(path: str, flag: str = "--out") -> None:
-    """Refuse, before any computation, an output folder the outputs could not be written
-    to (see :func:`seqopt.io.check_out_dir`)."""
-    from seqopt.io import check_out_dir
-
-    check_out_dir(path, flag)
-
-
 # peak resident memory per element, bytes, measured with /usr/bin/time on the 2-drive smoke
 # model: simulate 60 MB + 177 kB per element (100 to 1600 elements); optimise 185 MB + 1.7
 # MB per element (8 to 32); compare keeps every run, so twice simulate's
@@ -209,15 +201,14 @@ def _check_at(args, schedule) -> None:
 def _cmd_simulate(args) -> int:
     import time
 
+    from seqopt.io import cannot_write, check_out_dir
     from seqopt.schema import load_model
     from seqopt.simulate import save_result, simulate, slack_summary
-
-    from seqopt.io import cannot_write
 
     t0 = time.perf_counter()
     if args.strategy is None:
         args.strategy = "concurrent"
-    _check_out_dir(args.out)
+    check_out_dir(args.out)  # before any computation
     model = load_model(args.model)
     schedule = _schedule_for(model, args)
     _check_at(args, schedule)
@@ -347,11 +338,11 @@ def _add_table_args(p):
 
 
 def _cmd_compare(args) -> int:
-    from seqopt.io import cannot_write, write_set
+    from seqopt.io import cannot_write, check_out_dir, write_set
     from seqopt.report import compare, render_report
     from seqopt.schema.problem import load_problem
 
-    _check_out_dir(args.out)
+    check_out_dir(args.out)  # before any computation
     names = None
     if args.strategies is not None:
         names = [n.strip() for n in args.strategies.split(",") if n.strip()]
@@ -425,13 +416,13 @@ def _parse_solver_options(items: list[str], lp):
 
 def _cmd_optimise(args) -> int:
     from seqopt.errors import ComputationError, InputError
-    from seqopt.io import cannot_write
+    from seqopt.io import cannot_write, check_out_dir
     from seqopt.optimise.output import write_outputs
     from seqopt.optimise.solve import optimise
     from seqopt.schema.load import validate
     from seqopt.schema.problem import Objective, load_problem
 
-    _check_out_dir(args.out)
+    check_out_dir(args.out)  # before any computation
     lp = load_problem(args.problem)
     weights = _parse_objective(args.objective)
     if weights is not None:

@@ -232,12 +232,6 @@ def _first_crossing_s(t, signal, level):
     return float(t[j - 1] + (level - a[j - 1]) / (a[j] - a[j - 1]) * (t[j] - t[j - 1]))
 
 
-def _moving_kg_per_m(mesh) -> np.ndarray:
-    """Mass per metre each element moves with: belt, load and the idlers' reduced mass
-    (eqs 4.56-4.59), kg/m, as the model lumps it to its nodes."""
-    return mesh.belt_kg_per_m + mesh.load_kg_per_m + mesh.idler_reduced_kg_per_m
-
-
 def element_wave_speeds_m_s(dyn) -> tuple[np.ndarray, np.ndarray]:
     """Slowest and fastest longitudinal wave speed of each element of a model, m/s.
 
@@ -249,7 +243,7 @@ def element_wave_speeds_m_s(dyn) -> tuple[np.ndarray, np.ndarray]:
     K0 + K1, eq 4.13). Without sag (pouch) these are K0 + K1 + K2 and K0 + K1 (eqs 6.5-6.8).
     """
     Le = dyn.mesh.element_length_m
-    mass = _moving_kg_per_m(dyn.mesh)
+    mass = dyn.mesh.moving_kg_per_m
     k_fast = -np.asarray(dyn.Nc, float)
     k_slow = -np.asarray(dyn.P, float) / np.asarray(dyn.J, float)
     slow = bp.wave_speed_m_s(np.minimum(k_fast, k_slow) * Le, mass)
@@ -266,7 +260,7 @@ def _node_point_mass_lag_s(dyn, speed_m_s: np.ndarray) -> np.ndarray:
     and Z the lower of the two adjoining elements' impedances at ``speed_m_s``.
     """
     mesh = dyn.mesh
-    per_m = _moving_kg_per_m(mesh)
+    per_m = mesh.moving_kg_per_m
     own = 0.5 * (per_m + np.roll(per_m, 1)) * mesh.element_length_m
     node_mass = np.asarray(dyn.mass_kg, float).copy()
     node_mass[dyn.takeup_node] = max(node_mass[dyn.takeup_node], dyn.takeup_rot_mass_kg)
@@ -288,7 +282,7 @@ def _reflector_nodes(dyn, fast_m_s: np.ndarray, pulse_s: float, echo_fraction: f
     elements (carry/return, load, idlers, sag) when |Z2 - Z1| / (Z1 + Z2) reaches it; a
     point mass M (drive, pulley, take-up inertia) when w tau / sqrt(1 + (w tau)^2) does,
     with tau = M / (2 Z) and w = 2 pi / pulse_s."""
-    Z = _moving_kg_per_m(dyn.mesh) * fast_m_s
+    Z = dyn.mesh.moving_kg_per_m * fast_m_s
     Z_before = np.roll(Z, 1)
     step = np.abs(Z - Z_before) / (Z + Z_before)
     wt = 2.0 * np.pi / pulse_s * 0.5 * _node_point_mass_lag_s(dyn, fast_m_s)

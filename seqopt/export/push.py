@@ -508,6 +508,8 @@ async def _run(sampled: SampledSchedule, endpoint: str, nodes: list[str], timeou
             task.cancel()
 
         for sig in (signal.SIGINT, signal.SIGTERM):
+            # a loop outside the main thread (or on Windows) cannot take signal handlers:
+            # there the process's own handling stands
             with contextlib.suppress(ValueError, RuntimeError, NotImplementedError):
                 loop.add_signal_handler(sig, on_signal, sig)
                 installed.append(sig)

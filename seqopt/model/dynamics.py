@@ -417,7 +417,7 @@ def build_dynamics(mesh: Mesh, shapes: tuple[str, ...] | None = None,
         K3 = bp.sag_stiffness_N_per_m(mesh.weight_N_per_m, mesh.idler_spacing_m, T_floor, Le)
         J, Nc, P = bp.element_coefficients_with_sag(K0, K1, K2, K3, C1)
 
-    mass_per_elem = (mesh.belt_kg_per_m + mesh.load_kg_per_m + mesh.idler_reduced_kg_per_m) * Le
+    mass_per_elem = mesh.moving_kg_per_m * Le
     mass = lump_to_nodes(mass_per_elem)
     # terminal pulleys' inertia at the belt line (eq 4.59)
     head_node = 0

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from seqopt.errors import InputError
+from seqopt.physics.belt import GRAVITY_M_S2
 from seqopt.schema.model import MAX_ELEMENTS, ConveyorModel, flight_is_loaded, loading_fill
 
 
@@ -55,9 +56,15 @@ class Mesh:
         return self.belt_kg_per_m + self.load_kg_per_m
 
     @property
+    def moving_kg_per_m(self) -> np.ndarray:
+        """Mass per metre each element moves with: belt, load and the idlers' reduced
+        mass, per element, kg/m (eqs 4.56-4.59)."""
+        return self.physical_kg_per_m + self.idler_reduced_kg_per_m
+
+    @property
     def weight_N_per_m(self) -> np.ndarray:
         """Weight per metre of belt and load, per element, N/m."""
-        return self.physical_kg_per_m * 9.81
+        return self.physical_kg_per_m * GRAVITY_M_S2
 
     def element_midpoints_m(self) -> np.ndarray:
         return self.position_m + 0.5 * self.element_length_m

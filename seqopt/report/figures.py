@@ -136,9 +136,7 @@ def mark_slack_map(ax, run: Run, colour: str = "red"):
 def mark_slack_envelope(ax, run: Run, colour: str = "red", label: bool = True):
     """Shade the stretches of the loop (m) where a run's belt tension ever falls below
     zero on a tension-envelope plot; nothing where it never does."""
-    from seqopt.simulate import slack_report
-
-    slack = slack_report(run.result.mesh, run.result.t_s, run.result.element_tension_N)
+    slack = run.result.slack
     if not slack["occurred"]:
         return False
     for j, (a, b) in enumerate(slack["places_m"]):
