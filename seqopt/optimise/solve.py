@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import signal
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -492,7 +492,8 @@ def _round_of(solved: _Solved, elements: int, mesh: PhaseMesh, passed: bool | No
                  objective=nlp.objective_value(solved.w), forward_passed=passed)
 
 
-def _best_shape(lp, elements, opt, progress, log, t_start) -> OptimisationResult:
+def _best_shape(lp, elements, opt, progress, log, t_start, scenarios=None
+                ) -> OptimisationResult:
     """The loop once per S-curve shape of ``decision.shapes``; the best verified optimum
     (else the lowest objective) stands, the others are named in its notes."""
     from copy import copy
@@ -505,7 +506,7 @@ def _best_shape(lp, elements, opt, progress, log, t_start) -> OptimisationResult
             "decision": lp.problem.decision.model_copy(update={"shapes": None})})
         log(f"S-curve shape {shape}")
         results.append((shape, optimise(one, elements, options=opt, progress=progress,
-                                        log=log)))
+                                        log=log, scenarios=scenarios)))
     shape, best = min(results, key=lambda sr: (not sr[1].verification["passed"],
                                                sr[1].objective_value))
     best.notes += [f"shape {s}: objective {r.objective_value:.5g}, verification "
@@ -518,28 +519,38 @@ def _best_shape(lp, elements, opt, progress, log, t_start) -> OptimisationResult
 
 
 def optimise(lp: LoadedProblem, elements: int | None = None, *,
-             options: SolverOptions | None = None, progress=None, log=None
-             ) -> OptimisationResult:
+             options: SolverOptions | None = None, progress=None, log=None,
+             scenarios=None) -> OptimisationResult:
     """Optimise the start schedule of ``lp`` (see the module docstring).
 
     ``elements``: the problem's mesh (default the problem's or the model's); ``options``:
     the solver options (default the problem's ``[solver]``); with ``decision.shapes`` the
     loop runs once per S-curve shape and the best stands; ``progress(stage, iteration,
     objective, infeasibility)`` is called at every IPOPT iteration; ``log(text)`` with each
-    step of the loop."""
+    step of the loop. ``scenarios``: more parameter scenarios the one schedule must serve
+    (robust optimisation), label -> (model, its loading cases), models with the problem's
+    drives: each scenario's cases join the problem's in the NLP, the warm start's ranking
+    and the forward check, under the limits of ``lp``, as cases labelled ``"case @
+    label"``."""
     t_start = time.perf_counter()
     log = log or (lambda msg: None)
     opt = options or lp.problem.solver
     pb = lp.problem
     check_feasible_at_rest(lp)
     if pb.decision.shapes:
-        return _best_shape(lp, elements, opt, progress, log, t_start)
+        return _best_shape(lp, elements, opt, progress, log, t_start, scenarios)
     settle = pb.decision.settle_s
     shape = pb.start.shape
     shapes = (shape,) * len(lp.model.drives)
 
     def compiled_for(n):
-        return {case: compile_model(lp.model, case, n, shapes=shapes) for case in pb.loading}
+        out = {case: compile_model(lp.model, case, n, shapes=shapes) for case in pb.loading}
+        for label, (model, cases) in (scenarios or {}).items():
+            for case in cases:
+                c = compile_model(model, case, n, shapes=shapes)
+                c.mesh = replace(c.mesh, loading=f"{case} @ {label}")  # the case's name
+                out[c.mesh.loading] = c
+        return out
 
     target = compiled_for(elements or pb.elements)
     n_target = next(iter(target.values())).mesh.n_elements
