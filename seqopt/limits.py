@@ -32,9 +32,11 @@ from typing import Callable
 
 import numpy as np
 
+from seqopt.model import contact
 from seqopt.physics import traction as tr
 from seqopt.physics.belt import sag_limited_tension_N
 from seqopt.schema.problem import LoadedProblem
+from seqopt.statics import steady_tensions
 
 
 @dataclass(frozen=True)
@@ -103,8 +105,6 @@ def min_tension_on_mesh_N(problem: LoadedProblem, mesh) -> np.ndarray:
 def running_traction_N(mesh) -> np.ndarray:
     """Each drive's traction in steady running at full speed (the statics), N, running
     order: what the reversal limit is a fraction of."""
-    from seqopt.statics import steady_tensions
-
     return np.array([d.traction_N for d in steady_tensions(mesh).drives])
 
 
@@ -114,15 +114,11 @@ def _column(values) -> np.ndarray:
 
 def _rows(expr, index):
     """Rows ``index`` of a numpy array or CasADi matrix."""
-    if isinstance(expr, np.ndarray):
-        return expr[list(index), :]
     return expr[list(index), :]
 
 
 def path_limits(problem: LoadedProblem, mesh) -> list[PathLimit]:
     """The problem's limits on one mesh (elements, drives in running order)."""
-    from seqopt.model import contact
-
     lim = problem.problem.limits
     n = mesh.n_elements
     labels = tuple(f"element {e} ({mesh.position_m[e]:.0f} m)" for e in range(n))

@@ -2,9 +2,9 @@
 
 The integrator is CasADi's CVODES (implicit Adams-Moulton with Newton iterations on the
 exact sparse Jacobian of the model's right-hand side and a sparse direct linear solver);
-no time stepping is written here. Integration is split at the instants where the model's equations switch (a power
-failure, the start of a stop), so the integrator never steps across a discontinuity it
-cannot see.
+no time stepping is written here. Integration is split at the instants where the model's
+equations switch (a power failure, the start of a stop), so the integrator never steps
+across a discontinuity it cannot see.
 """
 
 from __future__ import annotations
@@ -17,6 +17,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from seqopt.errors import ComputationError, InputError
+from seqopt.io import (Interrupted, interrupted, json_bytes, native_stderr_held, npz_writer,
+                       write_set)
+from seqopt.model import contact
 from seqopt.model.dynamics import NEVER_S, BeltDynamics, build_dynamics
 from seqopt.model.mesh import Mesh, build_mesh, section_elements, sections
 from seqopt.schema.model import ConveyorModel
@@ -366,8 +369,6 @@ def integrate(compiled: CompiledModel, p: np.ndarray, t_end_s: float, sample_dt_
     Returns (t, states (n_states x n_t), wall time of the integration alone, excluding the
     construction of the integrators).
     """
-    from seqopt.io import Interrupted, interrupted, native_stderr_held
-
     dyn = compiled.dyn
     n_samples = int(round(t_end_s / sample_dt_s)) + 1
     grid = np.linspace(0.0, t_end_s, n_samples)
@@ -451,9 +452,6 @@ def simulate(model: ConveyorModel, schedule: Schedule, loading: str = "empty",
 def _limits_and_slip(mesh: Mesh, tension: np.ndarray, traction: np.ndarray):
     """Traction limit of each drive over time (pulleys: Euler-Eytelwein on the slack side)
     and the slip fraction of point contacts (eq 3.24)."""
-    from seqopt.model import contact
-    from seqopt.physics import traction as tr
-
     n = mesh.n_elements
     limits = np.empty_like(traction)
     slips = np.full_like(traction, np.nan)
@@ -462,10 +460,7 @@ def _limits_and_slip(mesh: Mesh, tension: np.ndarray, traction: np.ndarray):
         if d.kind == "point_contact":
             lim, _ = contact.drive_traction_limit_N(d, 0.0)
             limits[:, k] = lim
-            c = contact.wheel_contact(d)
-            per_wheel = np.abs(traction[:, k]) / d.point_contact.wheels
-            slips[:, k] = tr.slip_fraction(np.minimum(per_wheel, c.normal_force_N * c.mu_eff),
-                                           c.normal_force_N, c.mu_eff, on_overload="saturate")
+            slips[:, k] = contact.drive_slip_fraction(d, traction[:, k])
         else:
             slack = np.minimum(tension[:, (node - 1) % n], tension[:, node])
             limits[:, k] = [contact.drive_traction_limit_N(d, s)[0] for s in slack]
@@ -479,8 +474,6 @@ def save_result(result: SimulationResult, out_dir, wall_time_s=None) -> list:
     ``wall_time_s``, a callable, gives the run's wall time once the time series is written
     (so that writing counts too).
     """
-    from seqopt.io import json_bytes, npz_writer, write_set
-
     def metrics(fh):
         if wall_time_s is not None:
             result.wall_time_s = wall_time_s()

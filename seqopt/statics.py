@@ -16,13 +16,10 @@ fixes each section's tension up to one constant:
   constant is the one whose total elongation, carcass strain T/(E A) less the sag
   strain (q a)^2 / (24 T^2) of eq 4.9, equals that at rest.
 
-The state at rest is the gravity-only tension profile, continuous from the take-up round
-the loop; the drive just upstream of the take-up (the last in running order) holds the
-loop's net gravity imbalance, as an anti-rollback or brake would. This choice is ours:
-the thesis does not say how its pre-start tensions were found. A belt cannot push, so a
-rest state with negative tension is refused before a simulation or an optimisation
-(:func:`rest_tensions_N`); statics reports it instead, with a verdict on every other limit
-the model states (:func:`limit_verdicts`).
+The state at rest is the gravity-only tension profile of :mod:`seqopt.model.rest`. A belt
+cannot push: a rest state with negative tension, which a simulation or an optimisation
+refuses (:func:`seqopt.model.rest.rest_tensions_N`), statics reports instead, with a
+verdict on every other limit the model states (:func:`limit_verdicts`).
 """
 
 from __future__ import annotations
@@ -31,14 +28,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from seqopt.errors import ComputationError, InputError
+from seqopt.errors import ComputationError
+from seqopt.model.contact import drive_slip_fraction, drive_traction_limit_N
 from seqopt.model.drag import total_running_drag_N_per_m
-from seqopt.model.mesh import Mesh, build_mesh, lump_to_nodes, section_elements, sections
+from seqopt.model.mesh import (Mesh, build_mesh, element_place, lump_to_nodes, section_elements,
+                               sections)
+from seqopt.model.rest import node_gravity_N, rest_tensions_N
 from seqopt.physics import belt as belt_physics
-from seqopt.physics.belt import GRAVITY_M_S2
-
 from seqopt.physics._math import brentq
-
 
 
 @dataclass(frozen=True)
@@ -128,18 +125,6 @@ def static_stiffness_N(model) -> float:
     return b.carcass_modulus_Pa * b.carcass_area_m2 + b.cover_E1_Pa * b.cover_area_m2
 
 
-def node_gravity_N(mesh: Mesh) -> np.ndarray:
-    """Gravity along the belt lumped at nodes, M_g g sin(theta) (eq 4.60), N.
-
-    The take-up node carries none: the belt wrapped on the take-up pulley hangs on the
-    take-up, whose own balance (eq 4.39) carries it.
-    """
-    per_elem = mesh.physical_kg_per_m * GRAVITY_M_S2 * mesh.sin_angle * mesh.element_length_m
-    g = lump_to_nodes(per_elem)
-    g[mesh.takeup_node] = 0.0
-    return g
-
-
 def node_drag_N(mesh: Mesh) -> np.ndarray:
     """Running drag lumped at nodes (none at the take-up pulley, as for gravity), N."""
     d = lump_to_nodes(total_running_drag_N_per_m(mesh) * mesh.element_length_m)
@@ -161,85 +146,6 @@ def _profile(first: int, count: int, n: int, node_force: np.ndarray) -> np.ndarr
     for j in range(1, count):
         rise[j] = rise[j - 1] + node_force[elems[j]]  # node elems[j] starts element elems[j]
     return rise
-
-
-def element_place(mesh: Mesh, element: int) -> str:
-    """Where element ``element`` is, in words: loop position of its midpoint from the head
-    (m) and its side with the distance from the head along that side (m)."""
-    s_m = float(mesh.element_midpoints_m()[element])
-    if mesh.side_is_carry[element]:
-        side, from_head_m = "carry", mesh.loop_length_m - s_m
-    else:
-        side, from_head_m = "return", s_m
-    return f"{s_m:.1f} m along the belt ({side} side, {from_head_m:.1f} m from the head)"
-
-
-def negative_rest_tension_error(mesh: Mesh, rest_N: np.ndarray) -> InputError | None:
-    """The error for a rest state with negative tension, or None where every element pulls.
-
-    A belt cannot push: a rest state whose tension is below zero anywhere is no state the
-    model (a linear elastic belt, eq 4.31) can start from.
-
-    Parameters
-    ----------
-    mesh : Mesh
-        The discretised loop and loading case.
-    rest_N : numpy.ndarray
-        Element tensions at rest (N), see :func:`rest_tensions_N`.
-
-    Returns
-    -------
-    InputError or None
-        Names the element of lowest tension (its place, m) and that tension (N).
-    """
-    e = int(np.argmin(rest_N))
-    if rest_N[e] >= 0.0:
-        return None
-    return InputError(
-        "", "takeup",
-        f"the belt's tension at rest is {rest_N[e] / 1e3:.2f} kN at {element_place(mesh, e)}"
-        f" in loading '{mesh.loading}': a belt cannot push; raise the take-up tension or "
-        f"move the take-up or the holding drive")
-
-
-def rest_tensions_N(mesh: Mesh, refuse_negative: bool = True) -> np.ndarray:
-    """Element tensions at rest: gravity only, continuous from the take-up both ways round
-    the loop to the last drive in running order, which holds the imbalance (N).
-
-    Parameters
-    ----------
-    mesh : Mesh
-        The discretised loop and loading case.
-    refuse_negative : bool, default True
-        Raise :class:`~seqopt.errors.InputError` (see :func:`negative_rest_tension_error`)
-        when the tension at rest is below zero anywhere: a simulation or an optimisation
-        cannot start from such a state. Statics passes False and reports the broken limit
-        instead (:func:`limit_verdicts`).
-
-    Returns
-    -------
-    numpy.ndarray
-        Tension of every element at rest (N).
-    """
-    n = mesh.n_elements
-    t = mesh.takeup_node
-    hold = mesh.drive_nodes[-1]
-    g = node_gravity_N(mesh)
-    T = np.empty(n)
-    T[t] = mesh.model.takeup.span_tension_at_rest_N
-    j = (t + 1) % n
-    while j != hold:  # downstream of the take-up
-        T[j] = T[j - 1] + g[j]
-        j = (j + 1) % n
-    j = t
-    while j != hold:  # upstream of the take-up
-        T[(j - 1) % n] = T[j] - g[j]
-        j = (j - 1) % n
-    if refuse_negative:
-        err = negative_rest_tension_error(mesh, T)
-        if err is not None:
-            raise err
-    return T
 
 
 def steady_tensions(mesh: Mesh) -> StaticState:
@@ -343,13 +249,11 @@ def limit_verdicts(state: StaticState) -> tuple[LimitVerdict, ...]:
 
 def _drive_demand(mesh: Mesh, name: str, node: int, traction_N: float, tight_N: float,
                   slack_N: float) -> DriveDemand:
-    from seqopt.model.contact import drive_traction_limit_N, drive_slip_fraction
-
     d = mesh.drive(name)
     # a braking (regenerating) drive has its slack side upstream: the lower tension
     slack_side_N = min(tight_N, slack_N)
     limit, kind = drive_traction_limit_N(d, slack_side_N)
-    slip = drive_slip_fraction(d, traction_N) if d.kind == "point_contact" else None
+    slip = float(drive_slip_fraction(d, traction_N)) if d.kind == "point_contact" else None
     return DriveDemand(name=name, node=node, position_m=float(mesh.position_m[node]),
                        traction_N=float(traction_N), limit_N=float(limit), limit_kind=kind,
                        slip_fraction=slip, tight_side_tension_N=float(max(tight_N, slack_N)),

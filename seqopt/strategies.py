@@ -25,6 +25,7 @@ from seqopt.physics.profiles import start_distance_m
 from seqopt.schema.load import format_validation_error
 from seqopt.schema.model import PLC_RESOLUTION_S, ConveyorModel
 from seqopt.schema.schedule import DriveProfile, Schedule, concurrent_schedule
+from seqopt.simulate import compile_model, integrate
 
 STRATEGIES = ("concurrent", "sequenced-accel", "sequenced-breakaway")
 
@@ -440,8 +441,6 @@ def wave_delays(model: ConveyorModel, loading: str = "full", elements: int | Non
         reflection, is lost in the reflections, or arrives faster than the model's
         fastest wave: the mesh is too coarse for the distance).
     """
-    from seqopt.simulate import compile_model, integrate
-
     compiled = compile_model(model, loading, elements)
     dyn, mesh = compiled.dyn, compiled.mesh
     n, K, Le = mesh.n_elements, dyn.n_drives, mesh.element_length_m

@@ -264,7 +264,8 @@ def _carry_wave_time_s(r):
     """Hand estimate: carry length over c = sqrt(EA_eff / m) at the rest tension, with the
     carcass and E1 stiffness and the sag compliance (q a)^2 / (12 T^3) (eq 4.13), m the
     belt, load and reduced idler mass per metre (eqs 4.56-4.59), s."""
-    from seqopt.statics import rest_tensions_N, static_stiffness_N
+    from seqopt.model.rest import rest_tensions_N
+    from seqopt.statics import static_stiffness_N
 
     mesh = r.mesh
     carry = mesh.side_is_carry

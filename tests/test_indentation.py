@@ -1,13 +1,11 @@
-"""Tests of the viscoelastic cover model and the indentation rolling resistance (chapter 2)."""
+"""Tests of the indentation rolling resistance on a viscoelastic cover (chapter 2)."""
 
-from functools import partial
-
+import casadi as ca
 import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
 from seqopt.physics import indentation as ind
-from seqopt.physics import viscoelastic as ve
 
 # Thesis test rig (section 2.4, Table 2.1): steel-cord belt, 6 mm bottom cover plus half
 # of the 5 mm cords = 8.5 mm apparent cover; 400 mm wide belt; Ø125xR20 roll with 17 of
@@ -18,7 +16,7 @@ PROFILES = 17
 R20_M = 0.020
 
 
-def bottom_cover() -> ve.PronySeries:
+def bottom_cover() -> dict:
     """A low-loss steel-cord bottom cover near 30 °C (assumed: the thesis prints no Prony table).
 
     Chapter 2 fits a 20-arm Prony series to its own DMA master curve but gives neither the
@@ -32,104 +30,20 @@ def bottom_cover() -> ve.PronySeries:
     tail_e = 0.85e6 * (tail_tau / 1e-3) ** -0.1
     glass_tau = 10.0 ** np.arange(-11, -7)
     glass_e = np.array([800e6, 150e6, 30e6, 5e6])
-    return ve.PronySeries(4e6, np.r_[glass_e, tail_e], np.r_[glass_tau, tail_tau])
+    return dict(equilibrium_modulus_Pa=4e6, moduli_Pa=np.r_[glass_e, tail_e],
+                relaxation_times_s=np.r_[glass_tau, tail_tau])
 
 
-COVER = bottom_cover()
-MAT = COVER._asdict()
+MAT = bottom_cover()
+COVER = ind.prony_arrays(**MAT)
 
 
-# ------------------------------------------------------------------ viscoelastic model
-
-
-def test_storage_modulus_limits_and_loss_vanishes_at_both_ends():
-    e_inf, e_i, _ = COVER
-    low, high = ve.storage_modulus_Pa(np.array([1e-9, 1e18]), **MAT)
-    assert low == pytest.approx(e_inf, rel=1e-6)
-    assert high == pytest.approx(e_inf + e_i.sum(), rel=1e-6)
-    loss = ve.loss_modulus_Pa(np.array([1e-9, 1e22]), **MAT)
-    assert np.all(loss < 1e-6 * e_inf)
-    # E' rises monotonically between the two plateaus.
-    w = np.logspace(-3, 14, 200)
-    assert np.all(np.diff(ve.storage_modulus_Pa(w, **MAT)) > 0.0)
-
-
-def test_standard_linear_solid_matches_complex_modulus():
-    # E* of spring E1 parallel to (E2 in series with dashpot H), from complex impedances.
-    e1, e2, eta = 3e6, 7e6, 2e4
-    sls = ve.standard_linear_solid(e1, e2, eta)
-    w = np.logspace(-1, 6, 30)
-    e_star = e1 + 1.0 / (1.0 / e2 + 1.0 / (1j * w * eta))
-    assert np.allclose(ve.storage_modulus_Pa(w, *sls), e_star.real, rtol=1e-12)
-    assert np.allclose(ve.loss_modulus_Pa(w, *sls), e_star.imag, rtol=1e-12)
-    assert np.allclose(ve.loss_tangent(w, *sls), e_star.imag / e_star.real, rtol=1e-12)
-
-
-def test_prony_fit_reproduces_moduli_it_was_fitted_to():
-    # A smooth spectrum (a rubbery power-law tail plus a glass-transition hump) on
-    # quarter-decade relaxation times that sit off the fit's half-decade grid, so the fit
-    # cannot simply recover the generating parameters.
-    log_tau = np.arange(-10.63, 1.5, 0.25)
-    spectrum = 1e5 * (10**log_tau / 1e-3) ** -0.1 + 2e7 * np.exp(-0.5 * (log_tau + 10) ** 2)
-    known = ve.PronySeries(3e6, spectrum, 10**log_tau)
-    w = np.logspace(-3, 11, 57)
-    e1, e2 = ve.storage_modulus_Pa(w, *known), ve.loss_modulus_Pa(w, *known)
-    fit = ve.fit_prony_series(w, e1, e2, terms_per_decade=2.0)
-    assert fit.relaxation_times_s.size < known.relaxation_times_s.size
-    assert np.all(fit.moduli_Pa >= 0.0)
-    w_check = np.logspace(-2, 10, 131)  # inside the data, off the data points
-    rel1 = ve.storage_modulus_Pa(w_check, *fit) / ve.storage_modulus_Pa(w_check, *known) - 1
-    rel2 = ve.loss_modulus_Pa(w_check, *fit) / ve.loss_modulus_Pa(w_check, *known) - 1
-    assert np.max(np.abs(rel1)) < 0.02
-    assert np.max(np.abs(rel2)) < 0.04
-    assert fit.equilibrium_modulus_Pa == pytest.approx(3e6, rel=0.01)
-
-
-def test_prony_fit_recovers_parameters_on_their_own_relaxation_times():
-    w = np.logspace(-4, 13, 50)
-    e1, e2 = ve.storage_modulus_Pa(w, **MAT), ve.loss_modulus_Pa(w, **MAT)
-    fit = ve.fit_prony_series(w, e1, e2, relaxation_times_s=COVER.relaxation_times_s)
-    assert fit.equilibrium_modulus_Pa == pytest.approx(COVER.equilibrium_modulus_Pa, rel=0.01)
-    assert np.allclose(fit.moduli_Pa, COVER.moduli_Pa, rtol=0.01)
-
-
-def test_prony_fit_rejects_bad_input():
-    w = np.logspace(0, 3, 5)
-    e = np.full(5, 1e6)
-    with pytest.raises(ValueError, match="> 0"):
-        ve.fit_prony_series(np.r_[0.0, w[1:]], e, e)
-    with pytest.raises(ValueError, match="mismatched lengths"):
-        ve.fit_prony_series(w, e[:4], e)
-    with pytest.raises(ValueError, match="loss_modulus_Pa"):
-        ve.fit_prony_series(w, e, -e)
-    with pytest.raises(ValueError, match="one modulus and one relaxation time"):
-        ve.storage_modulus_Pa(w, 1e6, [1e6, 2e6], [1e-3])
-    with pytest.raises(ValueError, match="frequency_rad_s"):
-        ve.loss_modulus_Pa(-w, **MAT)
-
-
-def test_strain_dependency_interpolates_and_scales_moduli():
-    strain = [5e-4, 0.05, 0.20]
-    fs, fl = ve.strain_dependency_factors(
-        np.array([5e-4, 0.125, 0.5]), strain, [1.0, 0.8, 0.5], [1.0, 0.9, 0.7]
-    )
-    assert np.allclose(fs, [1.0, 0.65, 0.5]) and np.allclose(fl, [1.0, 0.8, 0.7])
-    # Equal factors scale both moduli exactly at every frequency.
-    e_inf, e_i = ve.apply_strain_dependency(COVER[0], COVER[1], 0.7, 0.7)
-    w = np.logspace(0, 6, 7)
-    assert np.allclose(
-        ve.storage_modulus_Pa(w, e_inf, e_i, COVER[2]), 0.7 * ve.storage_modulus_Pa(w, **MAT)
-    )
-    # A softer cover at large strain carries less load at the same indentation.
-    factors = partial(
-        ve.strain_dependency_factors, strain_points=strain,
-        storage_factor_points=[1.0, 0.8, 0.5], loss_factor_points=[1.0, 0.9, 0.7],
-    )
-    plain = ind.irr_flat_by_depth(1e-3, 5.0, 0.0625, COVER_M, **MAT)
-    soft = ind.irr_flat_by_depth(1e-3, 5.0, 0.0625, COVER_M, **MAT, strain_factors=factors)
-    assert soft.load_N_per_m < plain.load_N_per_m
-    with pytest.raises(ValueError, match="strictly increasing"):
-        ve.strain_dependency_factors(0.1, [0.1, 0.05], [1, 1], [1, 1])
+def strip_per_width(depth_m, speed_m_s, roll_radius_m, cover_thickness_m, **prony):
+    """Load and drag per metre of width of a flat roll on a flat belt: a cylindrical
+    profile 1 m wide, whose strips across the belt are all alike (N/m, N/m)."""
+    prof = ind.irr_profile_by_depth(depth_m, speed_m_s, roll_radius_m, cover_thickness_m,
+                                    **prony, half_width_m=0.5)
+    return prof.normal_force_N, prof.drag_N
 
 
 # ----------------------------------------------------------------- Winkler mechanics
@@ -155,25 +69,27 @@ def test_stress_solves_the_maxwell_ode_along_the_contact():
 
 def test_closed_form_load_and_drag_match_quadrature_of_the_stress():
     depth, v, r1 = 0.8e-3, 5.0, 0.0625
-    strip = ind.irr_flat_by_depth(depth, v, r1, COVER_M, **MAT)
+    load_N_per_m, drag_N_per_m = strip_per_width(depth, v, r1, COVER_M, **MAT)
     a = float(ind.contact_half_length_m(depth, r1))
     b = float(ind.rear_half_length_m(a, v, **MAT))
     assert 0.5 * a < b < a  # hysteresis moves the separation point forward
     stress = lambda x: float(ind.winkler_stress_Pa(x, a, v, r1, COVER_M, **MAT))  # noqa: E731
     load = quad(stress, -b, a, epsabs=0.0, epsrel=1e-10)[0]
     moment = quad(lambda x: x * stress(x), -b, a, epsabs=0.0, epsrel=1e-10)[0]
-    assert strip.load_N_per_m == pytest.approx(load, rel=1e-7)
-    assert strip.drag_N_per_m == pytest.approx(moment / r1, rel=1e-6)
+    assert load_N_per_m == pytest.approx(load, rel=1e-7)
+    assert drag_N_per_m == pytest.approx(moment / r1, rel=1e-6)
     assert stress(-b) == pytest.approx(0.0, abs=1e-6 * stress(0.0))
 
 
 def test_elastic_cover_gives_winkler_load_and_no_drag():
     e = 6e6
     depth, r1 = 1e-3, 0.0625
-    strip = ind.irr_flat_by_depth(depth, 5.0, r1, COVER_M, e, [0.0], [1e-3])
+    load_N_per_m, drag_N_per_m = strip_per_width(depth, 5.0, r1, COVER_M,
+                                                 equilibrium_modulus_Pa=e, moduli_Pa=[0.0],
+                                                 relaxation_times_s=[1e-3])
     a = np.sqrt(2 * r1 * depth)
-    assert strip.load_N_per_m == pytest.approx(4.0 / 3.0 * e * a * depth / COVER_M, rel=1e-9)
-    assert abs(strip.drag_N_per_m) < 1e-9 * strip.load_N_per_m
+    assert load_N_per_m == pytest.approx(4.0 / 3.0 * e * a * depth / COVER_M, rel=1e-9)
+    assert abs(drag_N_per_m) < 1e-9 * load_N_per_m
     # A spherical profile: elliptical contact, F = (pi/4) E a0^3 c / (R1 h).
     prof = ind.irr_profile_by_depth(depth, 5.0, r1, COVER_M, e, [0.0], [1e-3],
                                     roll_cross_radius_m=R20_M)
@@ -207,11 +123,11 @@ def test_contact_geometry_closes_the_gap():
     assert ind.contact_half_width_m(depth, r2, 0.05) > ind.contact_half_width_m(depth, r2)
 
 
-def test_profile_without_cross_curvature_is_the_flat_roll():
-    strip = ind.irr_flat_by_depth(1e-3, 4.0, 0.0625, COVER_M, **MAT)
+def test_profile_without_cross_curvature_scales_with_its_width():
+    load_N_per_m, drag_N_per_m = strip_per_width(1e-3, 4.0, 0.0625, COVER_M, **MAT)
     prof = ind.irr_profile_by_depth(1e-3, 4.0, 0.0625, COVER_M, **MAT, half_width_m=0.2)
-    assert prof.normal_force_N == pytest.approx(0.4 * strip.load_N_per_m, rel=1e-12)
-    assert prof.drag_N == pytest.approx(0.4 * strip.drag_N_per_m, rel=1e-12)
+    assert prof.normal_force_N == pytest.approx(0.4 * load_N_per_m, rel=1e-12)
+    assert prof.drag_N == pytest.approx(0.4 * drag_N_per_m, rel=1e-12)
     with pytest.raises(ValueError, match="half_width_m"):
         ind.irr_profile_by_depth(1e-3, 4.0, 0.0625, COVER_M, **MAT)
 
@@ -231,11 +147,8 @@ def test_load_depth_load_round_trip():
     by_depth = ind.irr_profile_by_depth(by_load.depth_m, 5.0, 0.0625, COVER_M, **MAT, **kw)
     assert by_depth.normal_force_N == pytest.approx(80.0, rel=1e-9)
     assert by_depth.drag_N == pytest.approx(by_load.drag_N, rel=1e-12)
-    flat = ind.irr_flat_by_load(4000.0, 5.0, 0.0625, COVER_M, **MAT)
-    again = ind.irr_flat_by_depth(flat.depth_m, 5.0, 0.0625, COVER_M, **MAT)
-    assert again.load_N_per_m == pytest.approx(4000.0, rel=1e-9)
     with pytest.raises(ValueError, match="deeper than the cover"):
-        ind.irr_flat_by_load(1e9, 5.0, 0.0625, COVER_M, **MAT)
+        ind.irr_profile_by_load(1e9, 5.0, 0.0625, COVER_M, **MAT, **kw)
 
 
 def test_irr_rises_with_load_and_falls_with_roll_diameter():
@@ -278,21 +191,31 @@ def test_fig_2_16_band_for_125_r20_roll():
 # ------------------------------------------------------------------ eq. 4.63 velocity form
 
 
-def test_speed_form_4_63_numpy():
-    f5 = 12.0
-    assert ind.irr_speed_form_N(5.0, f5) == pytest.approx(f5)
-    assert ind.irr_speed_form_N(0.0, f5) == 0.0
+def test_velocity_factor_4_63_numpy():
+    assert ind.irr_velocity_factor(5.0) == pytest.approx(1.0)
+    assert ind.irr_velocity_factor(0.0) == pytest.approx(0.9)
+    assert ind.irr_velocity_factor(1e-9) == pytest.approx(0.9)
+    assert ind.irr_velocity_factor(1.0) == pytest.approx(0.92)
+    assert ind.irr_velocity_factor(-2.5) == pytest.approx(0.95)
     v = np.array([0.01, 1.0, 2.5, 7.0])
-    assert np.allclose(ind.irr_speed_form_N(-v, f5), -ind.irr_speed_form_N(v, f5))
-    assert ind.irr_speed_form_N(1e-9, f5) == pytest.approx(0.9 * f5)
-    assert ind.irr_speed_form_N(1.0, f5) == pytest.approx(0.92 * f5)
+    np.testing.assert_allclose(ind.irr_velocity_factor(-v), ind.irr_velocity_factor(v))
 
 
-def test_speed_form_4_63_casadi():
-    ca = pytest.importorskip("casadi")
+def test_velocity_factor_4_63_casadi():
     v = ca.SX.sym("v")
-    f = ca.Function("f_irr", [v], [ind.irr_speed_form_N(v, 12.0)])
+    f = ca.Function("f_irr", [v], [ind.irr_velocity_factor(v, 4.0)])
     for speed in (-3.0, 0.0, 0.4, 5.0):
-        assert float(f(speed)) == pytest.approx(float(ind.irr_speed_form_N(speed, 12.0)))
-    grad = ca.Function("g", [v], [ca.jacobian(ind.irr_speed_form_N(v, 12.0), v)])
-    assert float(grad(2.0)) == pytest.approx(0.02 * 12.0)
+        assert float(f(speed)) == pytest.approx(float(ind.irr_velocity_factor(speed, 4.0)))
+    grad = ca.Function("g", [v], [ca.jacobian(ind.irr_velocity_factor(v, 4.0), v)])
+    assert float(grad(2.0)) == pytest.approx(0.02 / (0.02 * 4.0 + 0.9))
+
+
+def test_prony_series_checked():
+    e_inf, e_i, tau = ind.prony_arrays(4e6, [1e6, 2e6], [1e-3, 1e-2])
+    assert e_inf == 4e6 and e_i.shape == tau.shape == (2,)
+    with pytest.raises(ValueError, match="each Maxwell arm"):
+        ind.prony_arrays(4e6, [1e6, 2e6], [1e-3])
+    with pytest.raises(ValueError, match="relaxation_times_s"):
+        ind.prony_arrays(4e6, [1e6], [0.0])
+    with pytest.raises(ValueError, match="moduli_Pa"):
+        ind.prony_arrays(4e6, [-1e6], [1e-3])

@@ -22,10 +22,11 @@ from seqopt.errors import InputError
 from seqopt.model import components
 from seqopt.model.dynamics import build_dynamics
 from seqopt.model.mesh import build_mesh
-from seqopt.physics.resistances import irr_velocity_factor
+from seqopt.model.rest import rest_tensions_N
+from seqopt.physics.indentation import irr_velocity_factor
 from seqopt.schema import load_model
 from seqopt.schema.model import loop_closure_error
-from seqopt.statics import limit_verdicts, node_drag_N, rest_tensions_N, static_state, to_json
+from seqopt.statics import limit_verdicts, node_drag_N, static_state, to_json
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).parent / "data"

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from seqopt.model.drag import din22101_main_resistance_N_per_m
+from seqopt.physics.din22101 import din22101_main_resistance_N_per_m
 from seqopt.schema import load_model
 from seqopt.statics import static_state
 

@@ -68,51 +68,6 @@ def test_shear_distribution_integrates_to_eq_3_24_traction():
     assert expected == pytest.approx(eq_3_24, rel=1e-12)
 
 
-ARMS = tr.MaxwellArms(moduli_Pa=(8.0e6, 4.0e6), relaxation_times_s=(2.0e-3, 5.0e-2))
-
-
-@pytest.mark.parametrize("speed", [0.05, 0.5, 5.0])
-def test_rudolphi_reicks_pressure_integrates_to_its_normal_force(speed):
-    z0 = 1.0e-3
-    a = tr.contact_half_length_m(z0, R)
-    b = tr.rudolphi_reicks_trailing_edge_m(z0, R, H, speed, K_F, ARMS)
-    assert 0.0 < b < a  # the cover loses contact before the geometric rear edge
-    per_width, _ = quad(
-        lambda x: tr.pressure_rudolphi_reicks_Pa(x, z0, R, H, speed, K_F, ARMS), -b, a, limit=200
-    )
-    f = tr.normal_force_rudolphi_reicks_N(z0, R, B, H, speed, K_F, ARMS)
-    assert B * per_width == pytest.approx(f, rel=1e-8)
-    x = np.linspace(-a, a, 2001)
-    p = tr.pressure_rudolphi_reicks_Pa(x, z0, R, H, speed, K_F, ARMS)
-    assert np.all(p >= 0.0)
-    assert x[np.argmax(p)] > 0.0  # the peak moves towards the leading edge
-    behind = -(b + 0.5 * (a - b))  # between the separation point and the geometric edge
-    assert tr.pressure_rudolphi_reicks_Pa(behind, z0, R, H, speed, K_F, ARMS) == 0.0
-
-
-def test_rudolphi_reicks_limits_are_johnson():
-    z0 = 1.0e-3
-    a = tr.contact_half_length_m(z0, R)
-    x = np.linspace(-a, a, 101)
-    # at rest the arms are relaxed: Johnson with K_f = E0
-    np.testing.assert_allclose(
-        tr.pressure_rudolphi_reicks_Pa(x, z0, R, H, 0.0, K_F, ARMS),
-        tr.pressure_johnson_Pa(x, z0, R, K_F, H),
-    )
-    # very slow relaxation (v tau >> a): glassy Johnson with E0 + sum(E_i)
-    glassy = tr.MaxwellArms(moduli_Pa=ARMS.moduli_Pa, relaxation_times_s=(1e3, 1e3))
-    e_glassy = K_F + sum(ARMS.moduli_Pa)
-    np.testing.assert_allclose(
-        tr.pressure_rudolphi_reicks_Pa(x, z0, R, H, 5.0, K_F, glassy),
-        tr.pressure_johnson_Pa(x, z0, R, e_glassy, H),
-        rtol=1e-4,
-        atol=1e-6 * e_glassy * z0 / H,
-    )
-    assert tr.normal_force_rudolphi_reicks_N(z0, R, B, H, 5.0, K_F, glassy) == pytest.approx(
-        tr.normal_force_from_indentation_N(z0, R, B, e_glassy, H), rel=1e-4
-    )
-
-
 # --- slip fraction ---------------------------------------------------------------------
 
 
@@ -146,9 +101,6 @@ def test_overload_raises_or_saturates():
         tr.slip_fraction(600.0, f, mu)
     assert tr.slip_fraction(600.0, f, mu, on_overload="saturate") == 1.0
     assert tr.stick_half_length_m(600.0, 0.01, f, mu, on_overload="saturate") == 0.0
-    assert bool(tr.is_full_sliding(600.0, f, mu))
-    assert bool(tr.is_full_sliding(500.0, f, mu))
-    assert not bool(tr.is_full_sliding(499.0, f, mu))
     with pytest.raises(ValueError):
         tr.slip_fraction(100.0, f, mu, on_overload="clip")
 
@@ -157,38 +109,23 @@ def test_casadi_symbols_agree_with_numpy():
     q, f, mu, s = ca.SX.sym("q"), ca.SX.sym("f"), ca.SX.sym("mu"), ca.SX.sym("s")
     z, t2, wrap = ca.SX.sym("z"), ca.SX.sym("t2"), ca.SX.sym("wrap")
     outputs = [
-        tr.slip_fraction_saturated(q, f, mu),
         tr.traction_from_slip_fraction_N(s, f, mu),
-        tr.traction_limit_N(f, mu, s),
-        tr.traction_margin_N(q, f, mu, s),
         tr.normal_force_from_indentation_N(z, R, B, K_F, H),
         tr.indentation_from_normal_force_m(f, R, B, K_F, H),
         tr.golden_effective_friction(mu, f / B, R, 2e5, 0.3),
         tr.max_pulley_traction_N(t2, mu, wrap),
-        tr.pulley_traction_margin_N(3 * t2, t2, mu, wrap),
     ]
     fun = ca.Function("traction", [q, f, mu, s, z, t2, wrap], outputs)
     args = dict(q=-700.0, f=2000.0, mu=0.55, s=0.4, z=1.3e-3, t2=4.0e4, wrap=np.deg2rad(200))
     got = [float(v) for v in fun(*args.values())]
     want = [
-        tr.slip_fraction(args["q"], args["f"], args["mu"]),
         tr.traction_from_slip_fraction_N(args["s"], args["f"], args["mu"]),
-        tr.traction_limit_N(args["f"], args["mu"], args["s"]),
-        tr.traction_margin_N(args["q"], args["f"], args["mu"], args["s"]),
         tr.normal_force_from_indentation_N(args["z"], R, B, K_F, H),
         tr.indentation_from_normal_force_m(args["f"], R, B, K_F, H),
         tr.golden_effective_friction(args["mu"], args["f"] / B, R, 2e5, 0.3),
         tr.max_pulley_traction_N(args["t2"], args["mu"], args["wrap"]),
-        tr.pulley_traction_margin_N(3 * args["t2"], args["t2"], args["mu"], args["wrap"]),
     ]
-    # the saturated slip fraction is within floor**(1/3) of the exact law
-    np.testing.assert_allclose(got[0], want[0], atol=2e-4)
-    np.testing.assert_allclose(got[1:], [float(w) for w in want[1:]], rtol=1e-12)
-    # saturation: exactly 1 beyond the limit, exactly 0 at rest, finite gradient at the limit
-    assert float(fun(3000.0, 2000.0, 0.55, 0, 0, 0, 0)[0]) == pytest.approx(1.0, abs=1e-12)
-    assert float(fun(0.0, 2000.0, 0.55, 0, 0, 0, 0)[0]) == pytest.approx(0.0, abs=1e-12)
-    grad = ca.Function("g", [q, f, mu], [ca.gradient(outputs[0], q)])
-    assert np.isfinite(float(grad(0.55 * 2000.0, 2000.0, 0.55)))
+    np.testing.assert_allclose(got, [float(w) for w in want], rtol=1e-12)
 
 
 # --- Golden's effective friction (eqs. 3.28-3.36) -------------------------------------
@@ -243,8 +180,8 @@ def test_fig_3_23_steel_wheels_in_range_of_figure():
 
 
 def test_force_governed_table_3_4_slip_matches_thesis():
-    # Section 3.5.1 (Fig. 3.24): Rudolphi-Reicks ~35 % slip, roughly constant with speed;
-    # section 3.5.2 at rest: 34 %. The Winkler law of eq. 3.24 gives 34.1 %.
+    # Section 3.5.1 (Fig. 3.24): ~35 % slip, roughly constant with speed; section 3.5.2
+    # at rest: 34 %. The Winkler law of eq. 3.24 gives 34.1 %.
     contact = tr.force_governed_contact(F_TABLE_3_4, R, B, K_F, H, MU_TABLE_3_4)
     s = contact.slip_fraction(Q_TABLE_3_4)
     assert s == pytest.approx(0.34, abs=0.01)
@@ -252,19 +189,6 @@ def test_force_governed_table_3_4_slip_matches_thesis():
     assert contact.traction_limit_N == pytest.approx(MU_TABLE_3_4 * F_TABLE_3_4)
     assert contact.normal_force_N == F_TABLE_3_4
     assert contact.half_length_m == pytest.approx(np.sqrt(2 * R * contact.indentation_m))
-    # Fixed load: the slip fraction does not change as the viscoelastic cover hardens.
-    moving = tr.force_governed_contact(
-        F_TABLE_3_4, R, B, K_F, H, MU_TABLE_3_4, arms=ARMS, speed_m_per_s=5.0
-    )
-    assert moving.slip_fraction(Q_TABLE_3_4) == pytest.approx(s)
-
-
-def test_thesis_johnson_47_percent_is_the_hertz_law_not_eq_3_24():
-    # Section 3.5.1 quotes ~47 % slip for "Johnson"; eq. 3.24 cannot give it (34 %), the
-    # Hertzian Cattaneo-Mindlin law gives 46.5 %. Documented discrepancy.
-    s_hertz = tr.slip_fraction_hertz_line(Q_TABLE_3_4, F_TABLE_3_4, MU_TABLE_3_4)
-    assert s_hertz == pytest.approx(0.47, abs=0.01)
-    assert abs(tr.slip_fraction(Q_TABLE_3_4, F_TABLE_3_4, MU_TABLE_3_4) - 0.47) > 0.1
 
 
 def test_indentation_governed_table_3_4_load_rise_lowers_slip_as_thesis():
@@ -278,33 +202,6 @@ def test_indentation_governed_table_3_4_load_rise_lowers_slip_as_thesis():
     assert s_loaded == pytest.approx(0.21, abs=0.015)
 
 
-def test_viscoelastic_trends_of_figs_3_24_and_3_25():
-    speeds = [0.0, 0.1, 0.5, 1.0, 2.0, 5.0]
-    z_force = [
-        tr.force_governed_contact(
-            F_TABLE_3_4, R, B, K_F, H, MU_TABLE_3_4, arms=ARMS, speed_m_per_s=v
-        ).indentation_m
-        for v in speeds
-    ]
-    assert np.all(np.diff(z_force) < 0)  # Fig. 3.24: indentation falls as the belt speeds up
-    z0 = z_force[0]
-    f_indent = [
-        tr.indentation_governed_contact(
-            z0, R, B, K_F, H, MU_TABLE_3_4, arms=ARMS, speed_m_per_s=v
-        ).normal_force_N
-        for v in speeds
-    ]
-    assert np.all(np.diff(f_indent) > 0)  # Fig. 3.25: normal load rises
-    assert f_indent[0] == pytest.approx(F_TABLE_3_4)
-    # and the force-governed root really carries the load
-    c = tr.force_governed_contact(
-        F_TABLE_3_4, R, B, K_F, H, MU_TABLE_3_4, arms=ARMS, speed_m_per_s=2.0
-    )
-    carried = tr.normal_force_rudolphi_reicks_N(c.indentation_m, R, B, H, 2.0, K_F, ARMS)
-    assert carried == pytest.approx(F_TABLE_3_4)
-    assert c.trailing_half_length_m < c.half_length_m
-
-
 def test_fig_3_26_load_dependent_friction_stops_breakaway():
     # Section 3.5.2: mu_eff = 0.438 at 2000 N -> at most 876 N < 1000 N: 100 % slip at
     # breakaway. The 0.438 is the calibration point, so this checks the assembly only.
@@ -313,7 +210,7 @@ def test_fig_3_26_load_dependent_friction_stops_breakaway():
         z0, R, B, K_F, H, MU_TABLE_3_4, golden=tr.GOLDEN_COVER_CALIBRATED
     )
     assert c.traction_limit_N == pytest.approx(876.0, rel=1e-9)
-    assert bool(tr.is_full_sliding(Q_TABLE_3_4, c.normal_force_N, c.mu_eff))
+    assert Q_TABLE_3_4 > c.traction_limit_N
     with pytest.raises(ValueError):
         c.slip_fraction(Q_TABLE_3_4)
     assert c.slip_fraction(Q_TABLE_3_4, on_overload="saturate") == 1.0
@@ -337,8 +234,4 @@ def test_euler_eytelwein_200_degrees():
     assert ratio == pytest.approx(np.exp(0.35 * 200.0 * np.pi / 180.0), rel=1e-14)
     assert ratio == pytest.approx(3.393, abs=5e-4)
     t2 = 50e3
-    assert tr.max_tight_side_tension_N(t2, 0.35, wrap) == pytest.approx(t2 * ratio)
     assert tr.max_pulley_traction_N(t2, 0.35, wrap) == pytest.approx(t2 * (ratio - 1.0))
-    assert tr.pulley_traction_margin_N(t2 * ratio, t2, 0.35, wrap) == pytest.approx(0.0, abs=1e-6)
-    assert tr.pulley_traction_margin_N(t2, t2 * ratio, 0.35, wrap) == pytest.approx(0.0, abs=1e-6)
-    assert tr.pulley_traction_margin_N(1.1 * t2 * ratio, t2, 0.35, wrap) < 0.0

@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 
 from seqopt.errors import ComputationError, InputError
+from seqopt.physics.gravity import GRAVITY_M_S2
 from seqopt.schema import load_model
 from seqopt.schema.model import ConveyorModel
 from seqopt.strategies import (WaveDelay, _first_crossing_s, make_schedule,
                                sequenced_schedule, wave_delays)
 
-GRAVITY_M_S2 = 9.81
 SIDE_M = 300.0
 FOUR_DRIVES = (("head", "carry", 0.0), ("rb", "return", 150.0), ("tail", "return", 300.0),
                ("cb", "carry", 150.0))

@@ -5,6 +5,10 @@ as CSV, IEC 61131-3 Structured Text, a PLCopen TC6 XML project or JSON, and
 :mod:`~seqopt.export.push` writes them to a running controller over OPC UA.
 """
 
+from seqopt.export.csv import to_csv
+from seqopt.export.json_tables import to_json_text
+from seqopt.export.plcopen import to_plcopen
+from seqopt.export.st import to_st
 from seqopt.export.tables import MAX_SAMPLES, UNITS, SampledSchedule, sample_schedule
 
 FORMATS = ("csv", "st", "plcopen", "json")
@@ -15,19 +19,11 @@ __all__ = ["FORMATS", "MAX_SAMPLES", "UNITS", "SampledSchedule", "render", "samp
 def render(sampled: SampledSchedule, fmt: str) -> str:
     """The tables in format ``fmt`` (one of :data:`FORMATS`) as text."""
     if fmt == "csv":
-        from seqopt.export.csv import to_csv
-
         return to_csv(sampled)
     if fmt == "st":
-        from seqopt.export.st import to_st
-
         return to_st(sampled)
     if fmt == "plcopen":
-        from seqopt.export.plcopen import to_plcopen
-
         return to_plcopen(sampled)
     if fmt == "json":
-        from seqopt.export.json_tables import to_json_text
-
         return to_json_text(sampled)
     raise ValueError(f"unknown export format '{fmt}' (one of {', '.join(FORMATS)})")

@@ -19,10 +19,10 @@ from __future__ import annotations
 
 import os
 from datetime import datetime, timezone
+from importlib.metadata import version
 
 from lxml import etree
 
-from seqopt import __version__
 from seqopt.export.st import FB_NAME, FunctionBlock, Var, function_block
 from seqopt.export.tables import SampledSchedule
 
@@ -86,8 +86,8 @@ def _interface(pou, fb: FunctionBlock) -> None:
 def build_project(fb: FunctionBlock, project_name: str) -> etree._Element:
     """The ``<project>`` tree holding ``fb`` as its one POU."""
     root = etree.Element(f"{{{NS}}}project", nsmap=_NSMAP)
-    _el(root, "fileHeader", companyName="", productName="seqopt", productVersion=__version__,
-        creationDateTime=creation_time())
+    _el(root, "fileHeader", companyName="", productName="seqopt",
+        productVersion=version("seqopt"), creationDateTime=creation_time())
     content = _el(root, "contentHeader", name=project_name)
     _el(content, "Comment").text = "\n".join(fb.header)
     coords = _el(content, "coordinateInfo")

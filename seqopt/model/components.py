@@ -13,8 +13,8 @@ import math
 import numpy as np
 
 from seqopt.errors import InputError
-from seqopt.physics import indentation, resistances
-from seqopt.physics.belt import GRAVITY_M_S2
+from seqopt.physics import flexure, indentation, rim_drag, skew
+from seqopt.physics.gravity import GRAVITY_M_S2
 
 
 def _roll_load_N(weight_N_per_m, cos_angle, idlers):
@@ -51,14 +51,14 @@ def indentation_N_per_m(model, side_name, weight_N_per_m, cos_angle, speed_m_s):
 def rim_drag_N_per_m(model, side_name, weight_N_per_m, cos_angle, speed_m_s):
     """Rim drag of the idler rolls per metre of belt (eqs 4.64-4.72 or DIN 22112), N/m."""
     idl = model.side(side_name).idlers
-    omega = resistances.roll_angular_speed_rad_s(speed_m_s, idl.roll_diameter_m)
+    omega = rim_drag.roll_angular_speed_rad_s(speed_m_s, idl.roll_diameter_m)
     loads = _roll_load_N(weight_N_per_m, cos_angle, idl)
     if idl.din22112_rim_drag_N is not None:
-        per_roll = resistances.din22112_scaled_rim_drag_N(idl.din22112_rim_drag_N, omega)
+        per_roll = rim_drag.din22112_scaled_rim_drag_N(idl.din22112_rim_drag_N, omega)
         per_roll = np.full_like(loads, per_roll)
     elif idl.bearings is not None:
         bs = idl.bearings
-        per_roll = np.array([resistances.idler_rim_drag_N(
+        per_roll = np.array([rim_drag.idler_rim_drag_N(
             speed_m_s, idl.roll_diameter_m, float(load),
             bearing_mean_diameter_m=bs.bearing_mean_diameter_m,
             bearing_static_rating_N=bs.bearing_static_rating_N,
@@ -81,7 +81,7 @@ def side_drag_N_per_m(model, side_name, belt_kg_per_m, load_kg_per_m, cos_angle)
 
     The IRR is the Maxwell model's (chapter 2) at the side's ``indentation_speed_m_s``,
     carried to the running speed by eq 4.63
-    (:func:`seqopt.physics.resistances.irr_velocity_factor`). Statics uses both values
+    (:func:`seqopt.physics.indentation.irr_velocity_factor`). Statics uses both values
     as they are; the dynamics refers the IRR's speed factor to the running speed, so
     that its steady state at running speed has exactly this drag.
 
@@ -112,15 +112,15 @@ def side_drag_N_per_m(model, side_name, belt_kg_per_m, load_kg_per_m, cos_angle)
     if spec.indentation:
         irr_at_reference = indentation_N_per_m(model, side_name, weight, cos_angle,
                                                spec.indentation_speed_m_s)
-        irr = irr_at_reference * resistances.irr_velocity_factor(
+        irr = irr_at_reference * indentation.irr_velocity_factor(
             v, reference_speed_m_s=spec.indentation_speed_m_s)
     if spec.rim_drag:
         other = other + rim_drag_N_per_m(model, side_name, weight, cos_angle, v)
     if spec.flexure_fraction_of_weight > 0:
-        other = other + resistances.flexure_force_weight_fraction_N(
+        other = other + flexure.flexure_force_weight_fraction_N(
             weight * cos_angle, spec.flexure_fraction_of_weight)
     if spec.skew_misalignment_deg > 0:
-        other = other + resistances.cema_skew_resistance_from_angle_N(
+        other = other + skew.cema_skew_resistance_from_angle_N(
             1.0, belt_w * cos_angle, load_w * cos_angle, math.radians(spec.skew_misalignment_deg),
             spec.skew_friction_coefficient)
     return irr, other

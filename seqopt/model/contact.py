@@ -49,19 +49,9 @@ def drive_traction_limit_N(drive: Drive, slack_side_tension_N: float) -> tuple[f
     return float(limit), kind
 
 
-def drive_slip_fraction(drive: Drive, traction_N: float) -> float:
-    """Slip fraction of a point-contact drive carrying ``traction_N`` shared by its wheels
-    (eq 3.24); 1 means full sliding."""
+def drive_slip_fraction(drive: Drive, traction_N):
+    """Slip fraction of a point-contact drive carrying ``traction_N`` (N, a float or an
+    array) shared by its wheels (eq 3.24), -; 1 means full sliding."""
     per_wheel = traction_N / drive.point_contact.wheels
-    c = wheel_contact(drive)
-    return float(tr.slip_fraction(per_wheel, c.normal_force_N, c.mu_eff, on_overload="saturate"))
+    return wheel_contact(drive).slip_fraction(per_wheel, on_overload="saturate")
 
-
-def contact_normal_force_N(drive: Drive) -> float:
-    """Total normal force of a point-contact drive's wheels, N."""
-    return drive.point_contact.wheels * wheel_contact(drive).normal_force_N
-
-
-def contact_friction(drive: Drive) -> float:
-    """Effective friction coefficient of a point-contact drive's wheels, -."""
-    return wheel_contact(drive).mu_eff

@@ -10,20 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from seqopt.model import components
 from seqopt.model.mesh import Mesh
-from seqopt.physics.belt import GRAVITY_M_S2
-
-
-def din22101_main_resistance_N_per_m(friction_factor, idler_kg_per_m, belt_kg_per_m,
-                                     load_kg_per_m, cos_angle):
-    """Main resistance per metre of one side after DIN 22101, N/m.
-
-    F_H / L = f g [q_R + (q_B + q_G) cos(delta)]: the lumped form for quick studies, with
-    f the fictitious friction factor, q_R the rotating idler mass, q_B the belt and q_G
-    the load per metre (all kg/m).
-    """
-    return friction_factor * GRAVITY_M_S2 * (idler_kg_per_m
-                                             + (belt_kg_per_m + load_kg_per_m) * cos_angle)
+from seqopt.physics.din22101 import din22101_main_resistance_N_per_m
 
 
 def running_drag_N_per_m(mesh: Mesh) -> dict[str, np.ndarray]:
@@ -34,8 +23,6 @@ def running_drag_N_per_m(mesh: Mesh) -> dict[str, np.ndarray]:
     ``other`` (flexure, rim drag, skew, special, or the lumped DIN 22101 value; multiplied
     by the velocity ramp of eq 4.61).
     """
-    from seqopt.model import components
-
     n = mesh.n_elements
     indentation = np.zeros(n)
     other = np.zeros(n)

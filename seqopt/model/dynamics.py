@@ -20,7 +20,7 @@ State vector (all SI), in this order:
 
 Forces are written as a rest value plus the response to displacement from rest, so the
 initial state of every loading case is exactly ``x = v = 0``, ``F = T_rest``: the static
-equilibrium at rest with the take-up (see :func:`seqopt.statics.rest_tensions_N`).
+equilibrium at rest with the take-up (see :func:`seqopt.model.rest.rest_tensions_N`).
 
 Element law (eq 4.31 with rest offset): dF/dt = -J (F - T_rest) - N dDelta/dt - P Delta,
 with the sag spring K3 = 12 T^3 / (Le (q a)^2) at the rest tension (troughed belts) or
@@ -41,13 +41,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from seqopt.model import contact
 from seqopt.model.drag import running_drag_N_per_m
 from seqopt.model.mesh import Mesh, lump_to_nodes
+from seqopt.model.rest import node_gravity_N, rest_tensions_N
 from seqopt.physics import _math as m
 from seqopt.physics import belt as bp
 from seqopt.physics import profiles
-from seqopt.physics.belt import GRAVITY_M_S2
-from seqopt.physics.resistances import irr_velocity_factor, velocity_ramp
+from seqopt.physics.gravity import GRAVITY_M_S2, gravity_force_N
+from seqopt.physics.indentation import irr_velocity_factor
+from seqopt.physics.ramp import velocity_ramp
 
 PARAMS_PER_DRIVE = 8
 NEVER_S = 1.0e9  # a time that never comes: no stop, no power failure
@@ -85,6 +88,9 @@ class BeltDynamics:
     travel_max_m: float
     stop_stiffness_N_per_m: float
     takeup_damping_N_s_per_m: float
+    # velocity ramp of the drag (eq 4.61), the model's drag_ramp
+    ramp_speed_m_s: float
+    ramp_exponent: float
     # pouch drive stations (index into drives), strip share a1, link and shear data
     pouch_drives: tuple[int, ...] = ()
     pouch_strip_share: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -96,8 +102,6 @@ class BeltDynamics:
     pouch_link_c_N_s_per_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     pouch_shear_k_N_per_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     pouch_shear_rest_N: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    ramp_speed_m_s: float = 0.1
-    ramp_exponent: float = 20.0
     anti_rollback_N_s_per_m: float = 0.0
 
     # ------------------------------------------------------------------ layout
@@ -300,8 +304,9 @@ class BeltDynamics:
         d = lib.vertcat(x[1:], x[0]) - x + lib.DM(at_takeup) * xc
         dd = lib.vertcat(v[1:], v[0]) - v + lib.DM(at_takeup) * vc
         share = self._strip_share()
-        dF = (-lib.DM(self.J) * (F - lib.DM(share * self.rest_tension_N))
-              - lib.DM(share * self.Nc) * dd - lib.DM(share * self.P) * d)
+        dF = bp.element_force_rate_N_s(F - lib.DM(share * self.rest_tension_N), d, dd,
+                                       lib.DM(self.J), lib.DM(share * self.Nc),
+                                       lib.DM(share * self.P))
 
         if self.takeup_kind == "winch_displacement":
             dvc = 0.0 * vc
@@ -394,9 +399,6 @@ class BeltDynamics:
 def build_dynamics(mesh: Mesh, shapes: tuple[str, ...] | None = None,
                    anti_rollback: bool = True) -> BeltDynamics:
     """Assemble the FEM coefficients of ``mesh`` (section 4.2, eqs 4.31-4.60, 6.5-6.23)."""
-    from seqopt.model import contact
-    from seqopt.statics import node_gravity_N, rest_tensions_N
-
     model = mesh.model
     b = model.belt
     n = mesh.n_elements
@@ -500,8 +502,8 @@ def _pouch_stations(mesh: Mesh, order, rest, K0, K1, C1) -> dict:
         a1s.append(a1)
         M11.append(a1 * belt_here + d.reduced_mass_at_belt_kg)
         M12.append((1 - a1) * belt_here + load_here + idler_here)
-        G11.append(a1 * belt_here * GRAVITY_M_S2 * sin_here)
-        G12.append(((1 - a1) * belt_here + load_here) * GRAVITY_M_S2 * sin_here)
+        G11.append(gravity_force_N(a1 * belt_here, sin_here))
+        G12.append(gravity_force_N((1 - a1) * belt_here + load_here, sin_here))
         k_belt = K0 + K1 if pouch.suspended_link_modulus_Pa is None else (
             pouch.suspended_link_modulus_Pa * b.carcass_area_m2 / Le + K1)
         kl.append((1 - a1) * k_belt)  # eq 6.10: A2 = (B - 2 w_d) t

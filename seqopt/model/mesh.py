@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from seqopt.errors import InputError
-from seqopt.physics.belt import GRAVITY_M_S2
+from seqopt.physics.gravity import GRAVITY_M_S2
 from seqopt.schema.model import MAX_ELEMENTS, ConveyorModel, flight_is_loaded, loading_fill
 
 
@@ -201,9 +201,16 @@ def section_elements(first: int, count: int, n: int) -> np.ndarray:
     return (first + np.arange(count)) % n
 
 
-def angle_deg(mesh: Mesh) -> np.ndarray:
-    return np.degrees(np.arcsin(mesh.sin_angle))
+def element_place(mesh: Mesh, element: int) -> str:
+    """Where element ``element`` is, in words: loop position of its midpoint from the head
+    (m) and its side with the distance from the head along that side (m)."""
+    s_m = float(mesh.element_midpoints_m()[element])
+    if mesh.side_is_carry[element]:
+        side, from_head_m = "carry", mesh.loop_length_m - s_m
+    else:
+        side, from_head_m = "return", s_m
+    return f"{s_m:.1f} m along the belt ({side} side, {from_head_m:.1f} m from the head)"
 
 
-__all__ = ["Mesh", "build_mesh", "element_count", "lump_to_nodes", "sections",
-           "section_elements", "angle_deg"]
+__all__ = ["Mesh", "build_mesh", "element_count", "element_place", "lump_to_nodes", "sections",
+           "section_elements"]

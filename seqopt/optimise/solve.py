@@ -383,7 +383,7 @@ def check_feasible_at_rest(lp: LoadedProblem) -> None:
     """Limits that the belt breaks before it moves make the problem infeasible: say so
     before any solve."""
     from seqopt.model.mesh import build_mesh
-    from seqopt.statics import rest_tensions_N
+    from seqopt.model.rest import rest_tensions_N
 
     lim = lp.problem.limits
     for case in lp.problem.loading:

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 from seqopt.physics import _math as m
 
-GRAVITY_M_S2 = 9.81
-
 
 def carcass_modulus_N_per_mm_per_ply(modulus_Pa, carcass_area_m2, plies, width_m):
     """ISO 9856 carcass modulus per ply from the Hooke modulus (eqs 4.90-4.91).
@@ -35,14 +33,6 @@ def carcass_modulus_Pa_from_N_per_mm_per_ply(modulus_N_per_mm_per_ply, plies, ca
                                             width_m):
     """Hooke carcass modulus from the ISO 9856 value per ply (inverse of eq 4.91), Pa."""
     return modulus_N_per_mm_per_ply * plies * (width_m * 1e3) / (carcass_area_m2 * 1e6) * 1e6
-
-
-def sag_m(weight_N_per_m, idler_spacing_m, tension_N):
-    """Mid-span sag of a belt between idler sets (eq 4.1), m.
-
-    delta = q a^2 / (8 T) with q the weight per metre of belt and load (N/m).
-    """
-    return weight_N_per_m * idler_spacing_m**2 / (8.0 * tension_N)
 
 
 def sag_limited_tension_N(weight_N_per_m, idler_spacing_m, sag_fraction):
@@ -120,7 +110,23 @@ def element_force_rate_N_s(force_N, extension_m, extension_rate_m_s, J, N, P):
     """Rate of change of an element's force (eq 4.31 solved for dF/dt), N/s.
 
     dF/dt = -J F - N dDelta/dt - P Delta. The same form serves eqs 6.5-6.8 with
-    (J, N, P) -> (B, D, G).
+    (J, N, P) -> (B, D, G). The law is linear, so ``force_N`` may be the departure of
+    the force from a rest tension (the dynamic model's form). Arithmetic only: floats,
+    numpy arrays and CasADi symbols.
+
+    Parameters
+    ----------
+    force_N : float or array or casadi symbol
+        Element force, or its departure from the rest tension (N).
+    extension_m, extension_rate_m_s : float or array or casadi symbol
+        Element extension Delta (m) and its rate (m/s).
+    J, N, P : float or array or casadi symbol
+        Coefficients of :func:`element_coefficients_with_sag` (1/s, N/m, N/(m s)) or of
+        :func:`element_coefficients_no_sag`.
+
+    Returns
+    -------
+    dF/dt (N/s)
     """
     return -J * force_N - N * extension_rate_m_s - P * extension_m
 

@@ -2,9 +2,10 @@
 
 Robinson (2016), chapter 2 (after Rudolphi & Reicks and Nuttall). The bottom cover of
 thickness ``h`` is a one-dimensional Winkler foundation: independent fibres, each a
-generalised Maxwell solid (:mod:`seqopt.physics.viscoelastic`) strained by
-``eps = w / h``. A rigid roll indents it by ``Z0`` at its centreline while the belt runs
-at speed ``v``. Because the cover stiffens while it is being compressed and has not
+generalised Maxwell (Prony) solid strained by ``eps = w / h``: an equilibrium spring
+``E_inf`` (the thesis's ``E0``) in parallel with Maxwell arms, arm ``i`` a spring ``E_i``
+in series with a dashpot of relaxation time ``tau_i`` (Fig. 2.1, eqs 2.2-2.4). A rigid
+roll indents the cover by ``Z0`` at its centreline while the belt runs at speed ``v``. Because the cover stiffens while it is being compressed and has not
 recovered when the roll surface leaves it, the pressure ahead of the axle exceeds the
 pressure behind it; the forward shift of the load is a retarding moment, and with the
 roll free to spin the belt feels the drag ``F_drag = M / R1`` (eq. 2.19).
@@ -85,24 +86,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import _math
-from .viscoelastic import apply_strain_dependency, prony_arrays
-
-from seqopt.physics._math import brentq  # noqa: E402
+from seqopt.physics import _math
+from seqopt.physics._math import brentq
 
 
 _SERIES_TERMS = 18  # phi_k(-u) series for u < 1: remainder below 1/18! ~ 2e-16
 _SEPARATION_GRID = 48  # coarse scan of (a, 2a] for the first zero of the stress
 _SEPARATION_BISECTIONS = 24  # q and m are stationary in L: a rough root is enough
 _INV_FACTORIAL = [1.0 / factorial(j) for j in range(_SERIES_TERMS + 6)]
-
-
-class StripIRR(NamedTuple):
-    """Result for a flat (cylindrical) roll, per unit width of belt."""
-
-    load_N_per_m: float
-    drag_N_per_m: float
-    depth_m: float
 
 
 class ProfileIRR(NamedTuple):
@@ -120,6 +111,50 @@ class IdlerRollIRR(NamedTuple):
     drag_per_profile_N: float
     normal_force_per_profile_N: float
     depth_m: float
+
+
+# ----------------------------------------------------------------- the cover
+
+
+def prony_arrays(equilibrium_modulus_Pa, moduli_Pa, relaxation_times_s):
+    """Validate a Prony series and return it as ``(float, 1-D array, 1-D array)``.
+
+    Parameters
+    ----------
+    equilibrium_modulus_Pa : float
+        ``E_inf`` in Pa, finite and >= 0.
+    moduli_Pa : array_like
+        ``E_i`` in Pa, finite and >= 0.
+    relaxation_times_s : array_like
+        ``tau_i`` in s, finite and > 0, same length as ``moduli_Pa``.
+
+    Returns
+    -------
+    tuple of (float, numpy.ndarray, numpy.ndarray)
+        ``E_inf`` [Pa], ``E_i`` [Pa], ``tau_i`` [s].
+
+    Raises
+    ------
+    ValueError
+        On negative moduli, non-positive relaxation times, or mismatched lengths.
+    """
+    e_inf = float(equilibrium_modulus_Pa)
+    e_i = np.atleast_1d(np.asarray(moduli_Pa, dtype=float))
+    tau = np.atleast_1d(np.asarray(relaxation_times_s, dtype=float))
+    if e_i.ndim != 1 or tau.ndim != 1:
+        raise ValueError("moduli_Pa and relaxation_times_s must be one-dimensional")
+    if e_i.shape != tau.shape:
+        raise ValueError(
+            f"moduli_Pa has {e_i.size} entries but relaxation_times_s has {tau.size}; "
+            "each Maxwell arm needs one modulus and one relaxation time"
+        )
+    if not np.isfinite(e_inf) or e_inf < 0.0:
+        raise ValueError(f"equilibrium_modulus_Pa must be finite and >= 0, got {e_inf!r}")
+    if not np.all(np.isfinite(e_i)) or np.any(e_i < 0.0):
+        raise ValueError("moduli_Pa must be finite and >= 0")
+    if not np.all(np.isfinite(tau)) or np.any(tau <= 0.0):
+        raise ValueError("relaxation_times_s must be finite and > 0")
+    return e_inf, e_i, tau
 
 
 # --------------------------------------------------------------------------- geometry
@@ -305,15 +340,10 @@ def _strip_integrals(a, lam, e_inf, e_i):
     return q, m, length
 
 
-def _material(n_strips, strain, prony, strain_factors):
-    """Per-strip ``(E_inf, E_i)``, scaled by the strain multipliers if given."""
-    e_inf, e_i, tau = prony
-    e_inf_s = np.full(n_strips, e_inf)
-    e_i_s = np.broadcast_to(e_i, (n_strips, e_i.size))
-    if strain_factors is not None:
-        fs, fl = strain_factors(strain)
-        e_inf_s, e_i_s = apply_strain_dependency(e_inf_s, e_i_s, np.asarray(fs), np.asarray(fl))
-    return e_inf_s, e_i_s
+def _material(n_strips, prony):
+    """Per-strip ``(E_inf, E_i)`` of the cover's Prony series."""
+    e_inf, e_i, _tau = prony
+    return np.full(n_strips, e_inf), np.broadcast_to(e_i, (n_strips, e_i.size))
 
 
 def winkler_stress_Pa(
@@ -398,81 +428,6 @@ def rear_half_length_m(
 # ----------------------------------------------------------------- flat roll per width
 
 
-def irr_flat_by_depth(
-    depth_m, speed_m_s, roll_radius_m, cover_thickness_m,
-    equilibrium_modulus_Pa, moduli_Pa, relaxation_times_s, strain_factors=None,
-) -> StripIRR:
-    """IRR of a flat (cylindrical) roll on a flat belt per unit width, given ``Z0``.
-
-    Eqs. 2.15-2.19 with ``R2 = R3 = inf``: every strip across the belt is alike, with
-    ``a = sqrt(2 R1 Z0)`` (eq. 2.16); load and drag per metre of contact width.
-
-    Parameters
-    ----------
-    depth_m : float
-        Indentation ``Z0`` in m, ``0 <= Z0 <= h``.
-    speed_m_s : float
-        Belt speed in m/s (its sign is ignored; the drag opposes the motion).
-    roll_radius_m : float
-        ``R1`` in m.
-    cover_thickness_m : float
-        ``h`` in m.
-    equilibrium_modulus_Pa, moduli_Pa, relaxation_times_s
-        Prony series: ``E_inf`` [Pa], ``E_i`` [Pa], ``tau_i`` [s].
-    strain_factors : callable, optional
-        ``strain -> (storage_factor, loss_factor)`` (section 2.6, e.g. a
-        ``functools.partial`` of :func:`~seqopt.physics.viscoelastic.strain_dependency_factors`),
-        evaluated at the strip's peak strain ``Z0 / h``.
-
-    Returns
-    -------
-    StripIRR
-        ``load_N_per_m`` (normal load per width), ``drag_N_per_m`` (drag per width),
-        ``depth_m``.
-    """
-    r1 = _check_positive("roll_radius_m", roll_radius_m)
-    h = _check_positive("cover_thickness_m", cover_thickness_m)
-    prony = prony_arrays(equilibrium_modulus_Pa, moduli_Pa, relaxation_times_s)
-    z0 = float(depth_m)
-    if not 0.0 <= z0 <= h:
-        raise ValueError(f"depth_m must lie in [0, cover_thickness_m = {h}], got {z0!r}")
-    a = np.array([np.sqrt(2.0 * r1 * z0)])
-    e_inf_s, e_i_s = _material(1, np.array([z0 / h]), prony, strain_factors)
-    q, m, _ = _strip_integrals(a, abs(speed_m_s) * prony[2], e_inf_s, e_i_s)
-    return StripIRR(float(q[0] / (r1 * h)), float(m[0] / (r1 * h) / r1), z0)
-
-
-def irr_flat_by_load(
-    load_N_per_m, speed_m_s, roll_radius_m, cover_thickness_m,
-    equilibrium_modulus_Pa, moduli_Pa, relaxation_times_s, strain_factors=None,
-) -> StripIRR:
-    """IRR of a flat (cylindrical) roll per unit width, given the load per unit width.
-
-    Solves ``q(Z0) = load`` for the indentation with :func:`scipy.optimize.brentq` (the
-    load-based formulation of May et al. that section 2.3 mentions), then returns
-    :func:`irr_flat_by_depth` at that depth.
-
-    Parameters
-    ----------
-    load_N_per_m : float
-        Normal load per metre of contact width, in N/m, >= 0.
-    speed_m_s, roll_radius_m, cover_thickness_m, equilibrium_modulus_Pa, moduli_Pa,
-    relaxation_times_s, strain_factors
-        As :func:`irr_flat_by_depth`.
-
-    Returns
-    -------
-    StripIRR
-    """
-    args = (speed_m_s, roll_radius_m, cover_thickness_m,
-            equilibrium_modulus_Pa, moduli_Pa, relaxation_times_s, strain_factors)
-    h = _check_positive("cover_thickness_m", cover_thickness_m)
-    depth = _depth_for_load(
-        lambda z: irr_flat_by_depth(z, *args).load_N_per_m, load_N_per_m, h, "load_N_per_m"
-    )
-    return irr_flat_by_depth(depth, *args)
-
-
 def _depth_for_load(load_of_depth, target, cover_thickness_m, name):
     """Indentation at which ``load_of_depth`` equals ``target`` (brentq in log depth)."""
     target = float(target)
@@ -507,7 +462,7 @@ def irr_profile_by_depth(
     depth_m, speed_m_s, roll_radius_m, cover_thickness_m,
     equilibrium_modulus_Pa, moduli_Pa, relaxation_times_s,
     roll_cross_radius_m=np.inf, belt_cross_radius_m=np.inf, half_width_m=None,
-    strain_factors=None, n_strips=16,
+    n_strips=16,
 ) -> ProfileIRR:
     """IRR of one roll profile (or a spherical roll, or a roll on a curved belt), given ``Z0``.
 
@@ -535,9 +490,6 @@ def irr_profile_by_depth(
     half_width_m : float, optional
         Half of the profile's width (its pitch along the roll), in m: caps the contact
         across the belt. Required when ``1/R2 - 1/R3 <= 0`` (contact not closed).
-    strain_factors : callable, optional
-        ``strain -> (storage_factor, loss_factor)`` (section 2.6), evaluated at each
-        strip's peak strain ``w(0, y) / h``.
     n_strips : int, default 16
         Gauss-Legendre points across the half contact.
 
@@ -568,7 +520,7 @@ def irr_profile_by_depth(
     a0 = np.sqrt(2.0 * r1 * z0)
     nodes, weights = np.polynomial.legendre.leggauss(int(n_strips))
     if k > 0.0:
-        c = np.sqrt(2.0 * z0 / k)
+        c = contact_half_width_m(z0, roll_cross_radius_m, belt_cross_radius_m)
         theta_max = np.pi / 2 if half_width_m is None else np.arcsin(min(half_width_m / c, 1.0))
         theta = 0.5 * theta_max * (nodes + 1.0)
         a = a0 * np.cos(theta)
@@ -577,8 +529,7 @@ def irr_profile_by_depth(
         y = 0.5 * half_width_m * (nodes + 1.0)
         a = np.sqrt(a0**2 - r1 * k * y**2)
         dy = 0.5 * half_width_m * weights
-    strain = a**2 / (2.0 * r1 * h)
-    e_inf_s, e_i_s = _material(a.size, strain, prony, strain_factors)
+    e_inf_s, e_i_s = _material(a.size, prony)
     q, m, _ = _strip_integrals(a, abs(speed_m_s) * prony[2], e_inf_s, e_i_s)
     normal = 2.0 * np.sum(q * dy) / (r1 * h)
     moment = 2.0 * np.sum(m * dy) / (r1 * h)
@@ -589,7 +540,7 @@ def irr_profile_by_load(
     normal_force_N, speed_m_s, roll_radius_m, cover_thickness_m,
     equilibrium_modulus_Pa, moduli_Pa, relaxation_times_s,
     roll_cross_radius_m=np.inf, belt_cross_radius_m=np.inf, half_width_m=None,
-    strain_factors=None, n_strips=16,
+    n_strips=16,
 ) -> ProfileIRR:
     """IRR of one roll profile given its normal force (root-finds ``Z0`` with brentq).
 
@@ -598,8 +549,7 @@ def irr_profile_by_load(
     normal_force_N : float
         Normal force on the profile in N, >= 0.
     speed_m_s, roll_radius_m, cover_thickness_m, equilibrium_modulus_Pa, moduli_Pa,
-    relaxation_times_s, roll_cross_radius_m, belt_cross_radius_m, half_width_m,
-    strain_factors, n_strips
+    relaxation_times_s, roll_cross_radius_m, belt_cross_radius_m, half_width_m, n_strips
         As :func:`irr_profile_by_depth`.
 
     Returns
@@ -608,7 +558,7 @@ def irr_profile_by_load(
     """
     args = (speed_m_s, roll_radius_m, cover_thickness_m,
             equilibrium_modulus_Pa, moduli_Pa, relaxation_times_s,
-            roll_cross_radius_m, belt_cross_radius_m, half_width_m, strain_factors, n_strips)
+            roll_cross_radius_m, belt_cross_radius_m, half_width_m, n_strips)
     h = _check_positive("cover_thickness_m", cover_thickness_m)
     depth = _depth_for_load(
         lambda z: irr_profile_by_depth(z, *args).normal_force_N, normal_force_N, h,
@@ -621,7 +571,7 @@ def irr_idler_roll(
     load_N_per_m, speed_m_s, roll_radius_m, cover_thickness_m, contact_width_m,
     equilibrium_modulus_Pa, moduli_Pa, relaxation_times_s,
     n_profiles=1, roll_cross_radius_m=np.inf, belt_cross_radius_m=np.inf,
-    strain_factors=None, n_strips=16,
+    n_strips=16,
 ) -> IdlerRollIRR:
     """Total IRR of an idler roll made of identical profiles across the belt.
 
@@ -651,8 +601,6 @@ def irr_idler_roll(
         Number of profiles in contact with the belt.
     roll_cross_radius_m, belt_cross_radius_m : float, default inf
         ``R2`` and ``R3`` in m.
-    strain_factors : callable, optional
-        As :func:`irr_profile_by_depth`.
     n_strips : int, default 16
         Quadrature points across each half profile.
 
@@ -670,7 +618,7 @@ def irr_idler_roll(
     profile = irr_profile_by_load(
         force, speed_m_s, roll_radius_m, cover_thickness_m,
         equilibrium_modulus_Pa, moduli_Pa, relaxation_times_s,
-        roll_cross_radius_m, belt_cross_radius_m, 0.5 * width / n, strain_factors, n_strips,
+        roll_cross_radius_m, belt_cross_radius_m, 0.5 * width / n, n_strips,
     )
     return IdlerRollIRR(n * profile.drag_N, profile.drag_N, force, profile.depth_m)
 
@@ -678,33 +626,41 @@ def irr_idler_roll(
 # ------------------------------------------------------------------ velocity form 4.63
 
 
-def irr_speed_form_N(speed_m_s, irr_at_5_m_s_N):
-    """Linear velocity form of the IRR used in the dynamic model, eq. 4.63.
+def irr_velocity_factor(speed_m_s, reference_speed_m_s=5.0, slope_s_per_m=0.02,
+                        breakaway_share=0.9):
+    """Speed factor of indentation rolling resistance, eq 4.63, referred to any speed.
 
-    ``F_IRR(v) = sign(v) (0.02 |v| + 0.9) F_IRR(5 m/s)`` for ``|v| > 0``, and 0 at rest.
-    The thesis (Fig. 4.8, from the Maxwell model of chapter 2 for the Ø125 mm,
-    17-profile roll) finds the drag as ``v -> 0+`` about 90 % of that at 5 m/s, rising
-    linearly; the coefficient 0.02 is per m/s. The sign of ``v`` is applied so that the
-    force is odd in ``v`` and points along the motion (the node equation subtracts it).
-    Written with :mod:`seqopt.physics._math`, so it evaluates on floats, numpy arrays and
-    CasADi symbols. It jumps at ``v = 0`` as in the thesis; smoothing near rest is the job
-    of the drag ramp (eqs. 4.61-4.62), applied on top.
+    The thesis fits ``F_IRR(v) = (0.02 |v| + 0.9) F_IRR(5 m/s)`` for ``|v| > 0`` to the
+    Maxwell model of its Ø125 mm, 17-profile roll at 0-5 m/s (Fig. 4.8). The line is a
+    property of the cover and the roll, in absolute speed; an IRR known at another
+    speed ``v_ref`` (the Maxwell model evaluated there) is carried to ``v`` by the ratio
+    of the line at the two speeds::
+
+        F_IRR(v) = F_IRR(v_ref) (0.02 |v| + 0.9) / (0.02 v_ref + 0.9)
+
+    which is eq 4.63 itself for ``v_ref = 5 m/s``. (Rescaling the slope so that the
+    breakaway share is 90 % of the drag at ``v_ref`` would instead make the rise from
+    2 to 5 m/s depend on the reference chosen; the thesis's line does not.) The factor
+    is ``breakaway_share / (slope v_ref + breakaway_share)`` at rest, not 0: the dynamic
+    model multiplies it by the velocity ramp (:func:`seqopt.physics.ramp.velocity_ramp`)
+    for a continuous signed force. RHS-safe.
 
     Parameters
     ----------
-    speed_m_s : float, numpy.ndarray or casadi.SX/MX
-        Belt speed ``v`` in m/s.
-    irr_at_5_m_s_N : float, numpy.ndarray or casadi.SX/MX
-        IRR at 5 m/s, ``F_IRR(5 m/s)``, in N (e.g. :func:`irr_idler_roll` at 5 m/s,
-        times the number of idler rolls on the element).
+    speed_m_s : float or array or casadi symbol
+        Belt speed (m/s).
+    reference_speed_m_s : float, default 5.0
+        Speed at which the IRR it multiplies was computed (m/s), ``> 0``.
+    slope_s_per_m : float, default 0.02
+        Slope of the line per unit of ``F_IRR(5 m/s)`` (s/m), eq 4.63.
+    breakaway_share : float, default 0.9
+        Intercept of the line, the drag as ``v -> 0+`` per unit of ``F_IRR(5 m/s)``
+        (dimensionless), eq 4.63.
 
     Returns
     -------
-    float, numpy.ndarray or casadi.SX/MX
-        ``F_IRR(v)`` in N.
+    factor
+        ``F_IRR(v) / F_IRR(v_ref)`` (dimensionless), 1 at the reference speed.
     """
-    # the speed factor is the one the dynamic model uses: one copy of eq 4.63
-    from seqopt.physics.resistances import irr_velocity_factor
-
-    factor = irr_velocity_factor(speed_m_s, reference_speed_m_s=5.0)
-    return _math.sign(speed_m_s) * factor * irr_at_5_m_s_N
+    at_reference = slope_s_per_m * reference_speed_m_s + breakaway_share
+    return (slope_s_per_m * _math.fabs(speed_m_s) + breakaway_share) / at_reference

@@ -11,19 +11,18 @@ zone vanishes (eqs. 3.17-3.24). ``mu`` itself falls with load on a curved contac
 Conventions
 -----------
 * SI everywhere; the unit is in each name.
-* ``x`` runs along the belt with the wheel axis at ``x = 0``. For the viscoelastic
-  (Rudolphi-Reicks) pressure the belt enters the contact at ``x = +a`` (the leading
-  edge) and leaves at ``x = -b``.
+* ``x`` runs along the belt with the wheel axis at ``x = 0``; the static contact spans
+  ``-a <= x <= a``.
 * Tractions are magnitudes where a limit is concerned: the slip functions use ``|Q|``
   so that braking (negative traction) is treated like driving.
 * Functions marked *symbolic-safe* use only :mod:`seqopt.physics._math` and operators,
   so they evaluate on floats, numpy arrays and CasADi SX/MX alike. The others are
-  numpy/scipy only (they validate, integrate or root-find).
+  numpy only (they validate their input).
 
 References
 ----------
 Robinson, P. (2016). *Dynamics of Open and Closed Belt Conveyor Systems Incorporating
-Multiple Drives*. PhD thesis, University of Newcastle. Chapter 3; eqs. 2.15, 4.89.
+Multiple Drives*. PhD thesis, University of Newcastle. Chapter 3; eq. 4.89.
 """
 
 from __future__ import annotations
@@ -33,8 +32,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from seqopt.physics import _math
-
-from seqopt.physics._math import brentq  # noqa: E402
 
 
 __all__ = [
@@ -47,27 +44,16 @@ __all__ = [
     "stick_half_length_m",
     "slip_fraction",
     "traction_from_slip_fraction_N",
-    "is_full_sliding",
-    "slip_fraction_saturated",
-    "slip_fraction_hertz_line",
-    "traction_limit_N",
-    "traction_margin_N",
     "GoldenCover",
     "golden_theta",
     "golden_effective_friction",
     "golden_modulus_from_effective_friction_Pa",
     "GOLDEN_COVER_CALIBRATED",
-    "MaxwellArms",
-    "pressure_rudolphi_reicks_Pa",
-    "rudolphi_reicks_trailing_edge_m",
-    "normal_force_rudolphi_reicks_N",
     "DriveContact",
     "force_governed_contact",
     "indentation_governed_contact",
     "euler_eytelwein_ratio",
-    "max_tight_side_tension_N",
     "max_pulley_traction_N",
-    "pulley_traction_margin_N",
 ]
 
 # Relative tolerance on Q <= mu F before a traction is called an overload: round-off
@@ -357,41 +343,15 @@ def slip_fraction(traction_N, normal_force_N, mu, on_overload="raise"):
         Coefficient of friction (the effective one where load-dependent) [-], > 0.
     on_overload : {'raise', 'saturate'}
         ``'raise'`` (default): ``ValueError`` when :math:`|Q| > \mu F` (the wheel cannot
-        carry that traction: it slides). ``'saturate'``: return 1 there; use
-        :func:`is_full_sliding` for the flag.
+        carry that traction: it slides). ``'saturate'``: return 1 there.
 
     Returns
     -------
     float or array
         Slip fraction in [0, 1] [-].
-
-    See Also
-    --------
-    slip_fraction_saturated : the CasADi-friendly version.
     """
     u = _load_ratio(traction_N, normal_force_N, mu, on_overload)
     return 1.0 - np.cbrt(1.0 - u)
-
-
-def is_full_sliding(traction_N, normal_force_N, mu):
-    r"""True where the traction reaches the sliding limit, :math:`|Q| \ge \mu F` (eq. 3.2).
-
-    Parameters
-    ----------
-    traction_N : float or array
-        Tractive force [N]; its sign is ignored.
-    normal_force_N : float or array
-        Normal force [N].
-    mu : float or array
-        Coefficient of friction [-].
-
-    Returns
-    -------
-    bool or array of bool
-        Full-sliding flag.
-    """
-    limit = mu * np.asarray(normal_force_N, dtype=float)
-    return np.abs(np.asarray(traction_N, dtype=float)) >= limit * (1.0 - _OVERLOAD_RTOL)
 
 
 def traction_from_slip_fraction_N(slip_fraction, normal_force_N, mu):
@@ -417,120 +377,6 @@ def traction_from_slip_fraction_N(slip_fraction, normal_force_N, mu):
     """
     stick = 1.0 - slip_fraction
     return mu * normal_force_N * (1.0 - stick * stick * stick)
-
-
-def slip_fraction_saturated(traction_N, normal_force_N, mu, floor=1e-12):
-    r"""Slip fraction from traction, saturating at 1; symbolic-safe (eq. 3.24).
-
-    Computes :math:`r = \max(1 - |Q|/(\mu F), \epsilon)` and returns
-    :math:`(1 - r^{1/3})/(1 - \epsilon^{1/3})`, so the value is exactly 0 at
-    :math:`Q = 0` and exactly 1 at and beyond :math:`|Q| = \mu F`. The floor
-    :math:`\epsilon` keeps the derivative finite at full sliding (the exact law has an
-    infinite slope there); the result differs from :func:`slip_fraction` by less than
-    :math:`\epsilon^{1/3}` (1e-4 by default). It has kinks at :math:`Q = 0` (from
-    :math:`|Q|`) and at saturation. For an optimiser's constraint prefer the smooth
-    polynomial form :math:`|Q| \le` :func:`traction_limit_N` ``(F, mu, s_max)``.
-
-    Parameters
-    ----------
-    traction_N : float or array or casadi
-        Tractive force :math:`Q` [N]; its sign is ignored.
-    normal_force_N : float or array or casadi
-        Normal force :math:`F` [N], > 0.
-    mu : float or array or casadi
-        Coefficient of friction [-], > 0.
-    floor : float
-        :math:`\epsilon`, lower bound on :math:`1 - |Q|/(\mu F)` [-].
-
-    Returns
-    -------
-    float or array or casadi
-        Slip fraction in [0, 1] [-].
-    """
-    r = _math.fmax(1.0 - _math.fabs(traction_N) / (mu * normal_force_N), floor)
-    return (1.0 - r ** (1.0 / 3.0)) / (1.0 - floor ** (1.0 / 3.0))
-
-
-def slip_fraction_hertz_line(traction_N, normal_force_N, mu, on_overload="raise"):
-    r"""Slip fraction of a Hertzian line contact (Cattaneo-Mindlin), for comparison only.
-
-    For two elastic cylinders (Hertz's semi-elliptical pressure) Johnson's *Contact
-    Mechanics* gives :math:`c/a = (1 - Q/\mu P)^{1/2}`, so
-    :math:`s = 1 - (1 - |Q|/\mu F)^{1/2}`. The thesis derives the Winkler (cubic) law of
-    :func:`slip_fraction`, but the "Johnson" slip it quotes in section 3.5.1 (~47 % for
-    Table 3.4) matches this square-root law, not the cubic one; it is here so that the
-    discrepancy can be computed and tested. Do not use it for the Winkler cover.
-
-    Parameters
-    ----------
-    traction_N : float or array
-        Tractive force [N]; its sign is ignored.
-    normal_force_N : float or array
-        Normal force [N], > 0.
-    mu : float or array
-        Coefficient of friction [-], > 0.
-    on_overload : {'raise', 'saturate'}
-        As in :func:`slip_fraction`.
-
-    Returns
-    -------
-    float or array
-        Slip fraction in [0, 1] [-].
-    """
-    u = _load_ratio(traction_N, normal_force_N, mu, on_overload)
-    return 1.0 - np.sqrt(1.0 - u)
-
-
-def traction_limit_N(normal_force_N, mu, max_slip_fraction=1.0):
-    r"""Largest traction a point contact carries within a slip-fraction budget (3.2, 3.24).
-
-    With ``max_slip_fraction = 1`` this is the Coulomb sliding limit :math:`\mu F`
-    (eq. 3.2); with :math:`s_{max} < 1` it is :math:`\mu F (1 - (1-s_{max})^3)`, the
-    traction at which the slip zone reaches :math:`s_{max}` of the contact (a wear
-    margin). Pass the effective friction (:func:`golden_effective_friction`) for a
-    load-dependent limit. Symbolic-safe and smooth in ``normal_force_N`` and ``mu``:
-    use ``-limit <= Q <= limit`` as the optimiser's traction constraint.
-
-    Parameters
-    ----------
-    normal_force_N : float or array or casadi
-        Normal force :math:`F` [N].
-    mu : float or array or casadi
-        (Effective) coefficient of friction [-].
-    max_slip_fraction : float or array or casadi
-        Allowed slip fraction :math:`s_{max}` in [0, 1] [-].
-
-    Returns
-    -------
-    float or array or casadi
-        Traction limit [N].
-    """
-    return traction_from_slip_fraction_N(max_slip_fraction, normal_force_N, mu)
-
-
-def traction_margin_N(traction_N, normal_force_N, mu, max_slip_fraction=1.0):
-    r"""Margin to the traction limit, :math:`Q_{lim} - |Q|`; >= 0 is feasible (3.2, 3.24).
-
-    Symbolic-safe. It has a kink at :math:`Q = 0` (from :math:`|Q|`); a gradient-based
-    optimiser is better served by the two smooth bounds on :func:`traction_limit_N`.
-
-    Parameters
-    ----------
-    traction_N : float or array or casadi
-        Tractive force demanded of the contact [N] (either sign).
-    normal_force_N : float or array or casadi
-        Normal force [N].
-    mu : float or array or casadi
-        (Effective) coefficient of friction [-].
-    max_slip_fraction : float or array or casadi
-        Allowed slip fraction [-].
-
-    Returns
-    -------
-    float or array or casadi
-        Traction margin [N].
-    """
-    return traction_limit_N(normal_force_N, mu, max_slip_fraction) - _math.fabs(traction_N)
 
 
 # --------------------------------------------------------------------------------------
@@ -705,255 +551,13 @@ GOLDEN_COVER_CALIBRATED = GoldenCover(
 
 
 # --------------------------------------------------------------------------------------
-# Rudolphi-Reicks viscoelastic pressure on a generalised-Maxwell Winkler cover (eq. 2.15)
-# --------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class MaxwellArms:
-    """Maxwell arms (spring E_i in series with a dashpot, relaxation time tau_i) of the cover.
-
-    They sit in parallel with the equilibrium spring (the ``foundation_modulus_Pa`` of the
-    functions, :math:`E_0` of eq. 2.15): a generalised Maxwell (Prony) model, eqs. 2.6-2.14.
-
-    Attributes
-    ----------
-    moduli_Pa : tuple of float
-        Arm moduli :math:`E_i` [Pa].
-    relaxation_times_s : tuple of float
-        Relaxation times :math:`\\tau_i = \\eta_i/E_i` [s].
-    """
-
-    moduli_Pa: tuple[float, ...]
-    relaxation_times_s: tuple[float, ...]
-
-    def __post_init__(self):
-        if len(self.moduli_Pa) != len(self.relaxation_times_s):
-            raise ValueError("moduli_Pa and relaxation_times_s must have the same length")
-
-
-def _phi2(s):
-    """e^-s - 1 + s, accurate for small s (it cancels to s^2/2 there)."""
-    s = np.asarray(s, dtype=float)
-    small = s < 1e-2
-    ss = np.where(small, s, 0.0)
-    series = ss**2 / 2 - ss**3 / 6 + ss**4 / 24 - ss**5 / 120 + ss**6 / 720
-    return np.where(small, series, np.expm1(-s) + s)
-
-
-def _phi3(s):
-    """-(e^-s - 1 + s - s^2/2), accurate for small s (it cancels to s^3/6 there)."""
-    s = np.asarray(s, dtype=float)
-    small = s < 1e-2
-    ss = np.where(small, s, 0.0)
-    series = ss**3 / 6 - ss**4 / 24 + ss**5 / 120 - ss**6 / 720 + ss**7 / 5040
-    return np.where(small, series, -(np.expm1(-s) + s - s**2 / 2))
-
-
-def _arm_lengths_m(speed_m_per_s, arms):
-    """Relaxation lengths lambda_i = v tau_i of the arms that respond (v tau > 0)."""
-    if arms is None:
-        return np.zeros(0), np.zeros(0)
-    lam = abs(speed_m_per_s) * np.asarray(arms.relaxation_times_s, dtype=float)
-    e = np.asarray(arms.moduli_Pa, dtype=float)
-    keep = lam > 0.0  # a fully relaxed arm (v tau = 0) carries no stress
-    return e[keep], lam[keep]
-
-
-def _rr_stress_unclipped_Pa(
-    x, indentation_m, wheel_radius_m, cover_thickness_m, speed_m_per_s, foundation_modulus_Pa, arms
-):
-    """Eq. 2.15 on [-a, a] without cutting off the tension zone."""
-    a = np.sqrt(2.0 * wheel_radius_m * indentation_m)
-    rh = wheel_radius_m * cover_thickness_m
-    sigma = foundation_modulus_Pa * (a**2 - x**2) / (2.0 * rh)
-    xi = a - x  # distance travelled since the leading edge
-    e_i, lam = _arm_lengths_m(speed_m_per_s, arms)
-    for e, lm in zip(e_i, lam):
-        s = xi / lm
-        # lambda [(a + lambda)(1 - e^-s) - xi] = a lambda (1 - e^-s) - lambda^2 phi2(s)
-        sigma = sigma + (e / rh) * (a * lm * (-np.expm1(-s)) - lm**2 * _phi2(s))
-    return sigma
-
-
-def rudolphi_reicks_trailing_edge_m(
-    indentation_m, wheel_radius_m, cover_thickness_m, speed_m_per_s, foundation_modulus_Pa, arms
-):
-    r"""Distance :math:`b` behind the axis where the viscoelastic cover loses contact (eq. 2.15).
-
-    The cover rebounds more slowly than the wheel surface recedes, so the stress of
-    eq. 2.15 reaches zero at :math:`x = -b` before the geometric edge :math:`-a`; beyond
-    it the belt has left the wheel (the thesis discards the negative stresses). The
-    stress is concave in the distance from the leading edge, so the root is unique.
-    Returns :math:`a` for a purely elastic cover or zero speed.
-
-    Parameters
-    ----------
-    indentation_m : float
-        Peak indentation :math:`Z_0` under the axis [m].
-    wheel_radius_m : float
-        Wheel radius :math:`R_1` [m].
-    cover_thickness_m : float
-        Cover thickness :math:`h` [m].
-    speed_m_per_s : float
-        Belt speed through the contact :math:`v` [m/s].
-    foundation_modulus_Pa : float
-        Equilibrium (relaxed) modulus :math:`E_0` [Pa].
-    arms : MaxwellArms or None
-        Maxwell arms of the cover.
-
-    Returns
-    -------
-    float
-        Trailing half-length :math:`b`, :math:`0 < b \le a` [m].
-    """
-    a = float(np.sqrt(2.0 * wheel_radius_m * indentation_m))
-    if a == 0.0:
-        return 0.0
-    args = (
-        indentation_m, wheel_radius_m, cover_thickness_m, speed_m_per_s, foundation_modulus_Pa,
-        arms,
-    )
-    sigma_rear = float(_rr_stress_unclipped_Pa(-a, *args))
-    scale = foundation_modulus_Pa * a**2 / (2.0 * wheel_radius_m * cover_thickness_m)
-    if sigma_rear >= -1e-12 * scale:
-        return a
-    # Bracket the root: sample from the leading edge back, take the first sign change.
-    x = np.linspace(a, -a, 401)[1:]
-    sig = _rr_stress_unclipped_Pa(x, *args)
-    k = int(np.argmax(sig <= 0.0))
-    hi = x[k - 1] if k > 0 else a * (1.0 - 1e-9)
-    root = brentq(lambda xx: float(_rr_stress_unclipped_Pa(xx, *args)), x[k], hi, xtol=1e-15 * a)
-    return -root
-
-
-def pressure_rudolphi_reicks_Pa(
-    x_m,
-    indentation_m,
-    wheel_radius_m,
-    cover_thickness_m,
-    speed_m_per_s,
-    foundation_modulus_Pa,
-    arms,
-):
-    r"""Rudolphi-Reicks viscoelastic contact pressure on a generalised-Maxwell cover (eq. 2.15).
-
-    With the belt entering at :math:`x = a` and strain :math:`\varepsilon = w/h`, each
-    Maxwell arm obeys :math:`\dot\sigma_i + \sigma_i/\tau_i = E_i\dot\varepsilon`
-    (eq. 2.14, :math:`d/dt = -v\,d/dx`). With :math:`\lambda_i = v\tau_i`:
-
-    .. math::
-        \sigma(x) = \frac{a^2 E_0}{2Rh}\left(1-\frac{x}{a}\right)\left(1+\frac{x}{a}\right)
-        + \sum_i \frac{a^2 E_i}{R h}\frac{\lambda_i}{a}
-          \left[\left(1+\frac{\lambda_i}{a}\right)\left(1-e^{-(a-x)/\lambda_i}\right)
-          - \left(1-\frac{x}{a}\right)\right]
-
-    on :math:`-b \le x \le a` (see :func:`rudolphi_reicks_trailing_edge_m`), zero
-    elsewhere. At :math:`v = 0` it is Johnson's :func:`pressure_johnson_Pa` with
-    :math:`K_f = E_0`; for :math:`\lambda_i \gg a` it tends to Johnson's with the glassy
-    modulus :math:`E_0 + \sum E_i`. Its integral times the width is
-    :func:`normal_force_rudolphi_reicks_N`.
-
-    Parameters
-    ----------
-    x_m : float or array
-        Position from the wheel axis, positive towards the leading edge [m].
-    indentation_m : float
-        Peak indentation :math:`Z_0` [m].
-    wheel_radius_m : float
-        Wheel radius :math:`R_1` [m].
-    cover_thickness_m : float
-        Cover thickness :math:`h` [m].
-    speed_m_per_s : float
-        Belt speed :math:`v` [m/s].
-    foundation_modulus_Pa : float
-        Equilibrium modulus :math:`E_0` [Pa].
-    arms : MaxwellArms or None
-        Maxwell arms of the cover (None: elastic cover).
-
-    Returns
-    -------
-    float or array
-        Contact pressure [Pa].
-    """
-    x = np.asarray(x_m, dtype=float)
-    a = np.sqrt(2.0 * wheel_radius_m * indentation_m)
-    b = rudolphi_reicks_trailing_edge_m(
-        indentation_m, wheel_radius_m, cover_thickness_m, speed_m_per_s, foundation_modulus_Pa, arms
-    )
-    xc = np.clip(x, -a, a)  # keep exp() arguments finite outside the contact
-    sigma = _rr_stress_unclipped_Pa(
-        xc, indentation_m, wheel_radius_m, cover_thickness_m, speed_m_per_s, foundation_modulus_Pa,
-        arms,
-    )
-    inside = (x >= -b) & (x <= a)
-    return np.where(inside, np.maximum(sigma, 0.0), 0.0)
-
-
-def normal_force_rudolphi_reicks_N(
-    indentation_m,
-    wheel_radius_m,
-    width_m,
-    cover_thickness_m,
-    speed_m_per_s,
-    foundation_modulus_Pa,
-    arms,
-):
-    r"""Normal force of the Rudolphi-Reicks pressure, :math:`B\int_{-b}^{a}\sigma\,dx` (eq. 2.17).
-
-    Closed form, with :math:`\Xi = a + b` and :math:`s_i = \Xi/\lambda_i`:
-
-    .. math::
-        \frac{F}{B} = \frac{E_0}{2Rh}\left[a^2(a+b) - \frac{a^3+b^3}{3}\right]
-        + \sum_i \frac{E_i}{Rh}\left[a\lambda_i^2\,\phi_2(s_i) - \lambda_i^3\,\phi_3(s_i)\right]
-
-    with :math:`\phi_2(s) = e^{-s} - 1 + s` and
-    :math:`\phi_3(s) = -(e^{-s} - 1 + s - s^2/2)`.
-
-    Parameters
-    ----------
-    indentation_m : float
-        Peak indentation :math:`Z_0` [m].
-    wheel_radius_m : float
-        Wheel radius :math:`R_1` [m].
-    width_m : float
-        Contact width :math:`B` [m].
-    cover_thickness_m : float
-        Cover thickness :math:`h` [m].
-    speed_m_per_s : float
-        Belt speed :math:`v` [m/s].
-    foundation_modulus_Pa : float
-        Equilibrium modulus :math:`E_0` [Pa].
-    arms : MaxwellArms or None
-        Maxwell arms of the cover.
-
-    Returns
-    -------
-    float
-        Normal force [N].
-    """
-    a = float(np.sqrt(2.0 * wheel_radius_m * indentation_m))
-    b = rudolphi_reicks_trailing_edge_m(
-        indentation_m, wheel_radius_m, cover_thickness_m, speed_m_per_s, foundation_modulus_Pa, arms
-    )
-    rh = wheel_radius_m * cover_thickness_m
-    per_width = foundation_modulus_Pa / (2.0 * rh) * (a**2 * (a + b) - (a**3 + b**3) / 3.0)
-    xi_end = a + b
-    e_i, lam = _arm_lengths_m(speed_m_per_s, arms)
-    for e, lm in zip(e_i, lam):
-        s = xi_end / lm
-        per_width += (e / rh) * (a * lm**2 * float(_phi2(s)) - lm**3 * float(_phi3(s)))
-    return width_m * per_width
-
-
-# --------------------------------------------------------------------------------------
 # Force-governed (3.5.1) and indentation-governed (3.5.2) drive contacts
 # --------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
 class DriveContact:
-    """State of a point-contact drive wheel (sections 3.5.1-3.5.2).
+    """State of a point-contact drive wheel on Johnson's static contact (sections 3.5.1-3.5.2).
 
     Attributes
     ----------
@@ -964,12 +568,9 @@ class DriveContact:
     indentation_m : float
         Peak indentation :math:`Z_0` [m].
     half_length_m : float
-        Leading (geometric) contact half-length :math:`a = \\sqrt{2RZ_0}` [m].
+        Contact half-length :math:`a = \\sqrt{2RZ_0}` [m].
     mu_eff : float
         Effective coefficient of friction used for the limit [-].
-    trailing_half_length_m : float
-        Contact extent behind the axis :math:`b` [m]; equals ``half_length_m`` for a
-        static or elastic cover.
     """
 
     traction_limit_N: float
@@ -977,13 +578,11 @@ class DriveContact:
     indentation_m: float
     half_length_m: float
     mu_eff: float
-    trailing_half_length_m: float
 
     def slip_fraction(self, traction_N, on_overload="raise"):
         """Slip fraction at ``traction_N`` [N] by the parabolic law (eq. 3.24) with ``mu_eff``.
 
-        For a viscoelastic contact this applies the Winkler law to its normal force, an
-        approximation (the pressure there is not parabolic). See :func:`slip_fraction`.
+        See :func:`slip_fraction`.
         """
         return slip_fraction(traction_N, self.normal_force_N, self.mu_eff, on_overload)
 
@@ -999,29 +598,26 @@ def _mu_eff(mu, normal_force_N, width_m, wheel_radius_m, golden):
     )
 
 
-def _viscoelastic(arms, speed_m_per_s):
-    return arms is not None and len(arms.moduli_Pa) > 0 and speed_m_per_s != 0.0
+def _contact(normal_force_N, indentation_m, wheel_radius_m, width_m, mu, golden):
+    mu_eff = _mu_eff(mu, normal_force_N, width_m, wheel_radius_m, golden)
+    return DriveContact(
+        traction_limit_N=mu_eff * float(normal_force_N),
+        normal_force_N=float(normal_force_N),
+        indentation_m=float(indentation_m),
+        half_length_m=float(contact_half_length_m(indentation_m, wheel_radius_m)),
+        mu_eff=mu_eff,
+    )
 
 
 def indentation_governed_contact(
-    indentation_m,
-    wheel_radius_m,
-    width_m,
-    foundation_modulus_Pa,
-    cover_thickness_m,
-    mu,
-    *,
+    indentation_m, wheel_radius_m, width_m, foundation_modulus_Pa, cover_thickness_m, mu, *,
     golden=None,
-    arms=None,
-    speed_m_per_s=0.0,
 ):
     r"""Drive wheel held at a fixed indentation (clamping roller, section 3.5.2).
 
-    The indentation is given; the normal force follows from the pressure distribution:
-    Johnson's static one (eq. 3.16) or, with ``arms`` and a non-zero speed, the
-    Rudolphi-Reicks viscoelastic one (eq. 2.15), which stiffens as the belt speeds up and
-    so raises the normal force. The traction limit is :math:`\mu_{eff} F`, with
-    :math:`\mu_{eff}` from Golden (eqs. 3.28-3.36) when ``golden`` is given, else ``mu``.
+    The indentation is given; the normal force follows from Johnson's static pressure
+    (eq. 3.16). The traction limit is :math:`\mu_{eff} F`, with :math:`\mu_{eff}` from
+    Golden (eqs. 3.28-3.36) when ``golden`` is given, else ``mu``.
 
     Parameters
     ----------
@@ -1032,71 +628,35 @@ def indentation_governed_contact(
     width_m : float
         Contact width :math:`B` [m].
     foundation_modulus_Pa : float
-        Foundation modulus :math:`K_f` (the equilibrium :math:`E_0` when ``arms`` given) [Pa].
+        Foundation modulus :math:`K_f` [Pa].
     cover_thickness_m : float
         Cover thickness :math:`h` [m].
     mu : float
         Coulomb coefficient of friction (Table 3.1) [-].
     golden : GoldenCover, optional
         Cover constants for Golden's load-dependent friction; None keeps ``mu``.
-    arms : MaxwellArms, optional
-        Maxwell arms of the cover; None (or zero speed) gives Johnson's static contact.
-    speed_m_per_s : float
-        Belt speed through the contact [m/s].
 
     Returns
     -------
     DriveContact
     """
-    a = float(contact_half_length_m(indentation_m, wheel_radius_m))
-    if _viscoelastic(arms, speed_m_per_s):
-        force = float(
-            normal_force_rudolphi_reicks_N(
-                indentation_m, wheel_radius_m, width_m, cover_thickness_m, speed_m_per_s,
-                foundation_modulus_Pa, arms,
-            )
+    force = float(
+        normal_force_from_indentation_N(
+            indentation_m, wheel_radius_m, width_m, foundation_modulus_Pa, cover_thickness_m
         )
-        b = rudolphi_reicks_trailing_edge_m(
-            indentation_m, wheel_radius_m, cover_thickness_m, speed_m_per_s,
-            foundation_modulus_Pa, arms,
-        )
-    else:
-        force = float(
-            normal_force_from_indentation_N(
-                indentation_m, wheel_radius_m, width_m, foundation_modulus_Pa, cover_thickness_m
-            )
-        )
-        b = a
-    mu_eff = _mu_eff(mu, force, width_m, wheel_radius_m, golden)
-    return DriveContact(
-        traction_limit_N=mu_eff * force,
-        normal_force_N=float(force),
-        indentation_m=float(indentation_m),
-        half_length_m=a,
-        mu_eff=mu_eff,
-        trailing_half_length_m=float(b),
     )
+    return _contact(force, indentation_m, wheel_radius_m, width_m, mu, golden)
 
 
 def force_governed_contact(
-    normal_force_N,
-    wheel_radius_m,
-    width_m,
-    foundation_modulus_Pa,
-    cover_thickness_m,
-    mu,
-    *,
+    normal_force_N, wheel_radius_m, width_m, foundation_modulus_Pa, cover_thickness_m, mu, *,
     golden=None,
-    arms=None,
-    speed_m_per_s=0.0,
 ):
     r"""Drive wheel under a fixed normal load (dead weight or springs, section 3.5.1).
 
-    The normal force is given; the indentation adjusts to carry it: closed form for
-    Johnson's static pressure (eq. 3.16 inverted) or, with ``arms`` and a non-zero speed,
-    a root of the Rudolphi-Reicks force (eq. 2.15), which makes the indentation shrink as
-    the belt speeds up. The traction limit is :math:`\mu_{eff} F` and does not change
-    with speed (the load, hence Golden's :math:`\mu_{eff}`, is fixed).
+    The normal force is given; the indentation that carries it follows from Johnson's
+    static pressure (eq. 3.16 inverted). The traction limit is :math:`\mu_{eff} F` and
+    does not change with speed (the load, hence Golden's :math:`\mu_{eff}`, is fixed).
 
     Parameters
     ----------
@@ -1107,17 +667,13 @@ def force_governed_contact(
     width_m : float
         Contact width :math:`B` [m].
     foundation_modulus_Pa : float
-        Foundation modulus :math:`K_f` (the equilibrium :math:`E_0` when ``arms`` given) [Pa].
+        Foundation modulus :math:`K_f` [Pa].
     cover_thickness_m : float
         Cover thickness :math:`h` [m].
     mu : float
         Coulomb coefficient of friction (Table 3.1) [-].
     golden : GoldenCover, optional
         Cover constants for Golden's load-dependent friction; None keeps ``mu``.
-    arms : MaxwellArms, optional
-        Maxwell arms of the cover; None (or zero speed) gives Johnson's static contact.
-    speed_m_per_s : float
-        Belt speed through the contact [m/s].
 
     Returns
     -------
@@ -1125,46 +681,12 @@ def force_governed_contact(
     """
     if not normal_force_N > 0.0:
         raise ValueError("normal_force_N must be positive")
-    z_static = float(
+    z = float(
         indentation_from_normal_force_m(
             normal_force_N, wheel_radius_m, width_m, foundation_modulus_Pa, cover_thickness_m
         )
     )
-    if _viscoelastic(arms, speed_m_per_s):
-
-        def excess(z):
-            return (
-                normal_force_rudolphi_reicks_N(
-                    z, wheel_radius_m, width_m, cover_thickness_m, speed_m_per_s,
-                    foundation_modulus_Pa, arms,
-                )
-                - normal_force_N
-            )
-
-        # The arms only add stress, so the static indentation is an upper bound; halve
-        # the lower end until the force falls short.
-        hi = z_static
-        lo = 0.5 * hi
-        while excess(lo) > 0.0:
-            lo *= 0.5
-        z = brentq(excess, lo, hi, xtol=1e-14 * hi, rtol=1e-12)
-        b = rudolphi_reicks_trailing_edge_m(
-            z, wheel_radius_m, cover_thickness_m, speed_m_per_s, foundation_modulus_Pa, arms
-        )
-        a = float(contact_half_length_m(z, wheel_radius_m))
-    else:
-        z = z_static
-        a = float(contact_half_length_m(z, wheel_radius_m))
-        b = a
-    mu_eff = _mu_eff(mu, normal_force_N, width_m, wheel_radius_m, golden)
-    return DriveContact(
-        traction_limit_N=mu_eff * float(normal_force_N),
-        normal_force_N=float(normal_force_N),
-        indentation_m=float(z),
-        half_length_m=a,
-        mu_eff=mu_eff,
-        trailing_half_length_m=float(b),
-    )
+    return _contact(normal_force_N, z, wheel_radius_m, width_m, mu, golden)
 
 
 # --------------------------------------------------------------------------------------
@@ -1192,28 +714,6 @@ def euler_eytelwein_ratio(mu, wrap_angle_rad):
     return _math.exp(mu * wrap_angle_rad)
 
 
-def max_tight_side_tension_N(slack_side_tension_N, mu, wrap_angle_rad):
-    r"""Tight-side tension at the slip limit, :math:`T_1 = T_2 e^{\mu\theta}` (eq. 4.89).
-
-    Symbolic-safe.
-
-    Parameters
-    ----------
-    slack_side_tension_N : float or array or casadi
-        Slack-side (low) tension :math:`T_2` leaving the drive [N].
-    mu : float or array or casadi
-        Coefficient of friction [-].
-    wrap_angle_rad : float or array or casadi
-        Angle of wrap [rad].
-
-    Returns
-    -------
-    float or array or casadi
-        Largest tight-side tension :math:`T_1` [N].
-    """
-    return slack_side_tension_N * euler_eytelwein_ratio(mu, wrap_angle_rad)
-
-
 def max_pulley_traction_N(slack_side_tension_N, mu, wrap_angle_rad):
     r"""Largest traction a pulley transmits, :math:`T_1 - T_2 = T_2(e^{\mu\theta} - 1)` (4.89).
 
@@ -1236,29 +736,3 @@ def max_pulley_traction_N(slack_side_tension_N, mu, wrap_angle_rad):
     return slack_side_tension_N * (euler_eytelwein_ratio(mu, wrap_angle_rad) - 1.0)
 
 
-def pulley_traction_margin_N(tension_in_N, tension_out_N, mu, wrap_angle_rad):
-    r"""Distance from pulley slip, for driving and braking alike (eq. 4.89); >= 0 is feasible.
-
-    :math:`\min(T_{out} e^{\mu\theta} - T_{in},\ T_{in} e^{\mu\theta} - T_{out})`: the
-    tight side is whichever side carries more tension, so the same constraint holds
-    when the drive brakes. Symbolic-safe (a kink where :math:`T_{in} = T_{out}`, far
-    from the active limit).
-
-    Parameters
-    ----------
-    tension_in_N : float or array or casadi
-        Belt tension on one side of the pulley [N].
-    tension_out_N : float or array or casadi
-        Belt tension on the other side [N].
-    mu : float or array or casadi
-        Coefficient of friction [-].
-    wrap_angle_rad : float or array or casadi
-        Angle of wrap [rad].
-
-    Returns
-    -------
-    float or array or casadi
-        Tension margin to slip [N].
-    """
-    ratio = euler_eytelwein_ratio(mu, wrap_angle_rad)
-    return _math.fmin(tension_out_N * ratio - tension_in_N, tension_in_N * ratio - tension_out_N)

@@ -42,8 +42,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from seqopt.io import write_set
 from seqopt.report.compare import (Comparison, Run, compare, parse_strategies, run_comparison,
                                    schedule_files, strategy_schedules)
+from seqopt.report.figures import render_figures
+from seqopt.report.tables import report_markdown
 
 __all__ = ["Comparison", "Run", "compare", "parse_strategies", "render_report",
            "run_comparison", "schedule_files", "strategy_schedules", "write_report"]
@@ -55,9 +58,6 @@ def default_title(comp: Comparison) -> str:
 
 def render_report(comp: Comparison, title: str | None = None) -> dict[str, bytes]:
     """Every file of the report, by name, rendered in memory."""
-    from seqopt.report.figures import render_figures
-    from seqopt.report.tables import report_markdown
-
     figures, by_case = render_figures(comp)
     md = report_markdown(comp, title or default_title(comp), by_case)
     files = {"comparison.json": (json.dumps(comp.as_dict(), indent=1, allow_nan=False)
@@ -69,6 +69,4 @@ def render_report(comp: Comparison, title: str | None = None) -> dict[str, bytes
 
 def write_report(comp: Comparison, out_dir: str | Path, title: str | None = None) -> list[Path]:
     """Render the report and write its files into ``out_dir``; returns their paths."""
-    from seqopt.io import write_set
-
     return write_set(out_dir, render_report(comp, title))

@@ -15,6 +15,7 @@ import numpy as np
 
 from seqopt.errors import InputError
 from seqopt.limits import Violation, check_limits, min_tension_on_mesh_N
+from seqopt.model.mesh import section_elements, sections
 from seqopt.schema.problem import LoadedProblem, load_problem
 from seqopt.schema.schedule import Schedule, load_schedule
 from seqopt.simulate import CompiledModel, SimulationResult, compile_model, simulate
@@ -51,8 +52,6 @@ class Run:
     def section_limits(self, problem: LoadedProblem) -> list[dict]:
         """Per section (in the metrics' order): whether its tension broke the maximum or
         the minimum limit, and the least tension allowed anywhere in it (N)."""
-        from seqopt.model.mesh import section_elements, sections
-
         mesh = self.result.mesh
         T = self.result.element_tension_N
         floor = min_tension_on_mesh_N(problem, self.result.mesh)

@@ -26,6 +26,7 @@ import re
 
 import numpy as np
 
+from seqopt.limits import min_tension_on_mesh_N
 from seqopt.report.compare import Comparison, Run
 
 # colour-blind-safe, distinct from the drive colours (tab10)
@@ -188,8 +189,6 @@ def tension_envelopes(comp: Comparison, loading: str):
     """The highest (solid) and lowest (dashed) tension over time at each point of the
     belt (kN), one colour per schedule, with the problem's tension limits; the stretches
     where a schedule's belt goes slack (tension below zero) are shaded red."""
-    from seqopt.limits import min_tension_on_mesh_N
-
     runs = comp.runs_for(loading)
     fig, axes = new_figure(11.0, 5.2)
     ax = axes[0][0]

@@ -12,10 +12,12 @@ tail -> head (L_return .. L_return + L_carry). A position on a side is given as
 
 from __future__ import annotations
 
-import math
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from seqopt.physics.belt import carcass_modulus_Pa_from_N_per_mm_per_ply
+from seqopt.physics.gravity import GRAVITY_M_S2
 
 # Bounds that catch absurd magnitudes (a 1e300 m flight) without forbidding real conveyors.
 MAX_LENGTH_M = 1.0e5
@@ -35,7 +37,6 @@ SmallLength = Annotated[float, Field(gt=0, le=100.0)]
 Thickness = Annotated[float, Field(gt=0, le=0.2)]
 Modulus = Annotated[float, Field(gt=0, le=1.0e12)]
 NonNegModulus = Annotated[float, Field(ge=0, le=1.0e12)]
-Mass = Annotated[float, Field(gt=0, le=MAX_MASS_KG)]
 NonNegMass = Annotated[float, Field(ge=0, le=MAX_MASS_KG)]
 Force = Annotated[float, Field(gt=0, le=MAX_FORCE_N)]
 NonNegForce = Annotated[float, Field(ge=0, le=MAX_FORCE_N)]
@@ -259,8 +260,6 @@ class Belt(Strict):
     @property
     def carcass_modulus_Pa(self) -> float:
         """Carcass modulus E0 in Pa, from MPa or from N/mm/ply (eq 4.91)."""
-        from seqopt.physics.belt import carcass_modulus_Pa_from_N_per_mm_per_ply
-
         if self.carcass_modulus_MPa is not None:
             return self.carcass_modulus_MPa * 1e6
         return carcass_modulus_Pa_from_N_per_mm_per_ply(
@@ -420,9 +419,8 @@ class TakeUp(Strict):
     @property
     def span_tension_at_rest_N(self) -> float:
         """Tension in each of the two spans at the take-up pulley at rest, N (eq 4.39)."""
-        g = 9.81
         if self.kind == "gravity":
-            return 0.5 * (self.counterweight_mass_kg + self.pulley_mass_kg) * g
+            return 0.5 * (self.counterweight_mass_kg + self.pulley_mass_kg) * GRAVITY_M_S2
         if self.kind == "winch_force":
             return 0.5 * self.winch_force_N
         return self.pretension_N
@@ -724,6 +722,3 @@ def loading_fill(model: ConveyorModel, case: str) -> tuple[float, str]:
             return c.fill_fraction, c.on
     raise KeyError(case)
 
-
-def flight_angle_rad(f: Flight) -> float:
-    return math.asin(f.rise_m / f.length_m)
