@@ -627,6 +627,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="out/optimise", help="output folder (default out/optimise)")
     s.add_argument("--quiet", action="store_true")
     s.set_defaults(func=_cmd_optimise)
+
+    from seqopt.sweep.cli import add_parser as add_sweep_parser
+    add_sweep_parser(sub)
     return p
 
 
