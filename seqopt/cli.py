@@ -1,7 +1,10 @@
-"""The ``seqopt`` command: thin argument parsing over the package.
+"""The ``seqopt`` command: argument parsing and printing over the public API
+(:mod:`seqopt.api`); every sub-command's computation is an API call.
 
-Imports are lazy: each sub-command imports only what it needs, so that ``seqopt static``
-does not pay for CasADi or matplotlib.
+The API is imported by the sub-command that runs, so that ``seqopt --help`` and a usage
+error cost no more than Python's start. :func:`main` sets ``OPENBLAS_NUM_THREADS=1``
+(unless the environment sets it) before any BLAS library loads: one BLAS thread makes
+IPOPT's iterates reproducible (see :func:`seqopt.api.limit_blas_threads`).
 """
 
 from __future__ import annotations
@@ -26,12 +29,9 @@ def _cmd_static(args) -> int:
     model states. A broken limit is flagged (``limits`` and ``limits_ok`` in ``--json``;
     a red line per broken limit under the table) and the exit status stays 0: the report
     itself succeeded."""
-    from seqopt.schema import load_model
-    from seqopt.statics import static_state, to_json
+    from seqopt import api
 
-    model = load_model(args.model)
-    state = static_state(model, args.loading, args.elements)
-    out = to_json(state)
+    out = api.static(args.model, args.loading, args.elements).to_dict()
     if args.json:
         print(json.dumps(out, indent=1))
         return 0
@@ -76,37 +76,31 @@ def _print_static(out: dict) -> None:
         con.print(f"[green]all {len(out['limits'])} limits met[/green]")
 
 
-# numeric flags and the schema fields whose bounds they are held to:
-# dest -> (flag, schema module, class, field)
+# numeric flags and the API parameters whose bounds (those of a file field) they are
+# held to: dest -> (flag, parameter of seqopt.api.PARAMETER_FIELDS)
 _NUMERIC_FLAGS = {
-    "elements": ("--elements", "problem", "Problem", "elements"),
-    "settle_s": ("--settle-s", "problem", "Decision", "settle_s"),
-    "duration_s": ("--duration-s", "problem", "StartSpec", "duration_s"),
-    "at": ("--at", "schedule", "DriveProfile", "T0_s"),
+    "elements": ("--elements", "elements"),
+    "settle_s": ("--settle-s", "settle_s"),
+    "duration_s": ("--duration-s", "duration_s"),
+    "at": ("--at", "at_s"),
 }
 # (--dt is checked against the schedule it samples, --timeout by seqopt.export.push)
 
 
 def _check_numeric_flags(args) -> None:
     """Every numeric flag given, by the bounds of the file field it stands for."""
-    import importlib
+    from seqopt import api
 
-    from seqopt.schema.load import check_value
-
-    for dest, (flag, module, cls, field) in _NUMERIC_FLAGS.items():
+    for dest, (flag, parameter) in _NUMERIC_FLAGS.items():
         value = getattr(args, dest, None)
         if value is not None:
-            schema = getattr(importlib.import_module(f"seqopt.schema.{module}"), cls)
-            check_value(value, schema, field, flag)
+            api.check_parameter(value, parameter, flag)
 
 
-def _parse_delays(text: str | None, model=None) -> list[float] | None:
-    """``--delays d1,d2,...``: times (bounded as a schedule's breakpoints), as many as the
-    model's drives less one (D1->D2 .. up to the last drive) or as many as its drives (the
-    last back to the first, as ``seqopt delays`` lists them)."""
+def _parse_delays(text: str | None, model) -> list[float] | None:
+    """``--delays d1,d2,...``: times checked by :func:`seqopt.api.check_delays`."""
+    from seqopt import api
     from seqopt.errors import InputError
-    from seqopt.schema.load import check_value
-    from seqopt.schema.schedule import DriveProfile
 
     if text is None:
         return None
@@ -114,30 +108,18 @@ def _parse_delays(text: str | None, model=None) -> list[float] | None:
         values = [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
         raise InputError("", "--delays", f"'{text}' is not a comma-separated list of seconds") from None
-    for v in values:
-        check_value(v, DriveProfile, "T0_s", "--delays")
-    if model is not None:
-        n = len(model.drives)
-        if not n - 1 <= len(values) <= n or not values:
-            order = [d.name for d in model.drives_in_running_order()]
-            raise InputError("", "--delays", f"{len(values)} value(s) for the {n} drives of "
-                                             f"'{model.meta.name}': give {n - 1} "
-                                             f"({order[0]}->{order[1 % n]} ..), or {n} with "
-                                             f"{order[-1]}->{order[0]} as 'seqopt delays' lists "
-                                             f"them")
-    return values
+    return api.check_delays(model, values, "--delays")
 
 
 def _schedule_for(model, args):
     """The schedule of ``--schedule FILE`` or ``--strategy NAME``."""
-    from seqopt.schema.schedule import load_schedule
-    from seqopt.strategies import make_schedule
+    from seqopt import api
 
     if getattr(args, "schedule", None):
-        return load_schedule(args.schedule).for_model(model, args.schedule)
-    return make_schedule(model, args.strategy,
-                         _parse_delays(getattr(args, "delays", None), model),
-                         getattr(args, "duration_s", None), args.elements)
+        return api.load_schedule(args.schedule, model)
+    return api.schedule(model, args.strategy,
+                        _parse_delays(getattr(args, "delays", None), model),
+                        getattr(args, "duration_s", None), args.elements)
 
 
 # peak resident memory per element, bytes, measured with /usr/bin/time on the 2-drive smoke
@@ -179,47 +161,26 @@ def _check_memory(args, model, elements: int | None, command: str) -> None:
                                    f"(--memory-fraction)")
 
 
-def _check_at(args, schedule) -> None:
-    """``--at`` only for an event that has a time, and within the longest settle (the
-    problem's ``decision.settle_s`` bound) after the start ends."""
-    from seqopt.errors import InputError
-    from seqopt.schema.load import field_bound
-    from seqopt.schema.problem import Decision
-
-    if args.at is None:
-        return
-    if args.event == "start":
-        raise InputError("", "--at", "a start has no stop time: give --event stop, estop or "
-                                     "abort")
-    latest = field_bound(Decision, "settle_s")
-    end = schedule.duration_s
-    if args.at > end + latest:
-        raise InputError("", "--at", f"{args.at:g} s is more than {latest:g} s (the longest "
-                                     f"settle) after the start ends ({end:g} s)")
-
-
 def _cmd_simulate(args) -> int:
-    import time
-
+    from seqopt import api
     from seqopt.io import cannot_write, check_out_dir
-    from seqopt.schema import load_model
-    from seqopt.simulate import save_result, simulate, slack_summary
+    from seqopt.simulate import slack_summary
 
     t0 = time.perf_counter()
     if args.strategy is None:
         args.strategy = "concurrent"
     check_out_dir(args.out)  # before any computation
-    model = load_model(args.model)
+    model = api.load_model(args.model)
     schedule = _schedule_for(model, args)
-    _check_at(args, schedule)
+    api.check_event_time(schedule, args.event, args.at, "--at", "--event")
     _check_memory(args, model, args.elements, "simulate")
-    result = simulate(model, schedule, args.loading, args.event, args.at, args.elements,
-                      args.settle_s)
+    sim = api.simulate_schedule(model, schedule, args.loading, args.event, args.at,
+                                args.elements, args.settle_s)
     try:
-        save_result(result, args.out, wall_time_s=lambda: time.perf_counter() - t0 + _IMPORT_S)
+        sim.save(args.out, wall_time_s=lambda: time.perf_counter() - t0 + _IMPORT_S)
     except OSError as exc:
         raise cannot_write(args.out, exc) from None
-    met = result.metrics()
+    met = sim.metrics
     if not args.quiet:
         print(f"{met['model']}: {met['event']} '{met['strategy']}', loading '{met['loading']}', "
               f"{met['elements']} elements: {met['simulated_time_s']:.1f} s simulated in "
@@ -239,15 +200,13 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_delays(args) -> int:
-    from seqopt.schema import load_model
-    from seqopt.strategies import wave_delays
+    from seqopt import api
 
-    model = load_model(args.model)
+    model = api.load_model(args.model)
     _check_memory(args, model, args.elements, "simulate")  # a static state: less than this
-    delays = wave_delays(model, args.loading, args.elements)
+    delays = api.delays(model, args.loading, args.elements)
     if args.json:
-        print(json.dumps({"model": model.meta.name, "loading": args.loading,
-                          "delays": [d.as_dict() for d in delays]}, indent=1))
+        print(delays.to_json())
         return 0
     for d in delays:
         print(f"{d.source} -> {d.target}: {d.travel_time_s:.3f} s over {d.distance_m:.0f} m "
@@ -256,15 +215,14 @@ def _cmd_delays(args) -> int:
 
 
 def _cmd_schedule(args) -> int:
-    from seqopt.schema import load_model
-    from seqopt.strategies import make_schedule
+    from seqopt import api
 
-    model = load_model(args.model)
+    model = api.load_model(args.model)
     _check_memory(args, model, args.elements, "simulate")  # delays from a static state
-    sched = make_schedule(model, args.strategy, _parse_delays(args.delays, model),
-                          args.duration_s, args.elements)
+    sched = api.schedule(model, args.strategy, _parse_delays(args.delays, model),
+                         args.duration_s, args.elements)
     if args.json:
-        print(sched.model_dump_json(indent=1, exclude_none=True))
+        print(sched.to_json())
         return 0
     print(f"{sched.strategy} schedule for {model.meta.name}")
     print(f"{'drive':>6} {'T0 s':>8} {'T1 s':>8} {'T2 s':>8} {'Tf s':>8} {'Ts s':>8} {'x m':>8}")
@@ -282,45 +240,39 @@ def _add_model_arg(p):
 
 def _sampled_tables(args):
     """The schedule file sampled as the export/push options ask (one-line errors)."""
-    from seqopt.export import sample_schedule
-    from seqopt.schema import load_model
-    from seqopt.schema.schedule import load_schedule
+    from seqopt import api
 
-    schedule = load_schedule(args.schedule)
-    model = load_model(args.model) if args.model else None
+    model = api.load_model(args.model) if args.model else None
     drives = [d.strip() for d in args.drives.split(",")] if args.drives is not None else None
-    return sample_schedule(schedule, args.dt, args.units, model, drives, source=args.schedule)
+    return api.export_tables(args.schedule, args.dt, args.units, model, drives)
 
 
 def _cmd_export(args) -> int:
-    from seqopt.export import render
     from seqopt.io import cannot_write, check_out_file, write_file
 
     check_out_file(args.output, "-o")
-    sampled = _sampled_tables(args)
-    text = render(sampled, args.format)
+    tables = _sampled_tables(args)
+    text = tables.render(args.format)
     try:
         write_file(args.output, text.encode("utf-8"), "-o")
     except OSError as exc:
         raise cannot_write(args.output, exc, "-o") from None
-    err = max(t.max_error for t in sampled.tables)
-    print(f"{args.output}: {args.format}, {len(sampled.tables)} drive(s) x "
-          f"{sampled.n_steps + 1} samples at {sampled.dt_s:g} s in {sampled.unit}; "
-          f"max interpolation error {err:.3g} {sampled.unit}")
+    print(f"{args.output}: {args.format}, {len(tables.drive_names)} drive(s) x "
+          f"{tables.samples} samples at {tables.dt_s:g} s in {tables.unit}; "
+          f"max interpolation error {tables.max_interpolation_error:.3g} {tables.unit}")
     return 0
 
 
 def _cmd_push(args) -> int:
-    from seqopt.export.push import handover_nodes, push_tables
-    from seqopt.export.st import tables_crc32
+    from seqopt import api
 
-    sampled = _sampled_tables(args)
-    flag, checksum = handover_nodes(args.node, args.flag_node, args.checksum_node)
-    for drive, node in push_tables(sampled, args.endpoint, args.node, args.timeout,
-                                   flag, checksum):
-        print(f"{drive} -> {node}: {sampled.n_steps + 1} Float values")
-    crc = tables_crc32([t.values for t in sampled.tables])
-    print(f"checksum {checksum} = 16#{crc:08X}; valid flag {flag} set")
+    tables = _sampled_tables(args)
+    done = api.push(tables, args.endpoint, args.node, args.timeout, args.flag_node,
+                    args.checksum_node)
+    for drive, node in done.written:
+        print(f"{drive} -> {node}: {done.samples} Float values")
+    print(f"checksum {done.checksum_node} = 16#{done.crc32:08X}; valid flag {done.flag_node} "
+          f"set")
     return 0
 
 
@@ -338,26 +290,25 @@ def _add_table_args(p):
 
 
 def _cmd_compare(args) -> int:
-    from seqopt.io import cannot_write, check_out_dir, write_set
-    from seqopt.report import compare, render_report
-    from seqopt.schema.problem import load_problem
+    from seqopt import api
+    from seqopt.io import cannot_write, check_out_dir
 
     check_out_dir(args.out)  # before any computation
     names = None
     if args.strategies is not None:
         names = [n.strip() for n in args.strategies.split(",") if n.strip()]
-    lp = load_problem(args.problem)
+    lp = api.load_problem(args.problem)
     _check_memory(args, lp.model, args.elements or lp.problem.elements, "compare")
-    comp = compare(lp, names, args.schedule, args.elements, _parse_delays(args.delays, lp.model),
-                   progress=not args.quiet)
+    comp = api.compare(lp, names, args.schedule, args.elements,
+                       _parse_delays(args.delays, lp.model), progress=not args.quiet)
     try:
-        written = write_set(args.out, render_report(comp))
+        written = comp.save(args.out)
     except OSError as exc:
         raise cannot_write(args.out, exc) from None
     if not args.quiet:
         for note in comp.notes:
             print(f"note: {note}")
-        for r in comp.runs:
+        for r in comp.comparison.runs:
             b, tk = r.metrics["belt"], r.metrics["takeup"]
             print(f"{r.label} ({r.loading}): tension {b['min_tension_N'] / 1e3:.1f} .. "
                   f"{b['max_tension_N'] / 1e3:.1f} kN, take-up {tk['min_travel_m']:.2f} .. "
@@ -383,12 +334,10 @@ def _parse_objective(text: str | None):
     return weights
 
 
-def _parse_solver_options(items: list[str], lp):
-    """``--solver KEY=VALUE`` pairs over the problem's ``[solver]`` table, validated as the
-    file's table is."""
+def _parse_solver_options(items: list[str]) -> dict[str, str]:
+    """``--solver KEY=VALUE`` pairs as text by key (read by
+    :func:`seqopt.api.solver_options`)."""
     from seqopt.errors import InputError
-    from seqopt.schema.load import validate
-    from seqopt.schema.problem import SolverOptions
 
     given = {}
     for item in items:
@@ -396,72 +345,46 @@ def _parse_solver_options(items: list[str], lp):
         key = key.strip()
         if not sep or not key:
             raise InputError("", "--solver", f"'{item}' is not KEY=VALUE")
-        if key not in SolverOptions.model_fields:
-            raise InputError("", "--solver", f"unknown option '{key}' (one of "
-                                             f"{', '.join(SolverOptions.model_fields)})")
         given[key] = value.strip()
-    if not given:
-        return lp.problem.solver
-    base = lp.problem.solver.model_dump()
-    # values from the command line are text: let the schema's types read them
-    typed = {}
-    for key, value in given.items():
-        kind = type(base[key])
-        try:
-            typed[key] = kind(value) if kind in (int, float) else value
-        except ValueError:
-            raise InputError("", f"--solver {key}", f"'{value}' is not a {kind.__name__}") from None
-    return validate(SolverOptions, base | typed, "--solver")
+    return given
 
 
 def _cmd_optimise(args) -> int:
-    from seqopt.errors import ComputationError, InputError
+    from seqopt import api
+    from seqopt.errors import ComputationError
     from seqopt.io import cannot_write, check_out_dir
-    from seqopt.optimise.output import write_outputs
-    from seqopt.optimise.solve import optimise
-    from seqopt.schema.load import validate
-    from seqopt.schema.problem import Objective, load_problem
 
     check_out_dir(args.out)  # before any computation
-    lp = load_problem(args.problem)
+    lp = api.load_problem(args.problem)
     weights = _parse_objective(args.objective)
-    if weights is not None:
-        known = set(Objective.model_fields)
-        bad = [k for k in weights if k not in known]
-        if bad:
-            raise InputError("", "--objective", f"unknown term '{bad[0]}' (one of "
-                                                f"{', '.join(sorted(known))})")
-        full = {k: 0.0 for k in known} | weights
-        lp.problem = lp.problem.model_copy(update={"objective": validate(Objective, full,
-                                                                         "--objective")})
-    options = _parse_solver_options(args.solver, lp)
+    objective = api.objective_weights(weights, "--objective") if weights is not None else None
+    options = api.solver_options(lp, _parse_solver_options(args.solver), "--solver")
     _check_memory(args, lp.model, args.elements or lp.problem.elements, "optimise")
     progress, stop = _ipopt_progress(args.quiet)
     try:
-        res = optimise(lp, args.elements, options=options, progress=progress,
-                       log=None if args.quiet else (lambda m: print(m, file=sys.stderr)))
+        res = api.optimise_schedule(
+            lp, args.elements, objective=objective, solver=options, progress=progress,
+            log=None if args.quiet else (lambda m: print(m, file=sys.stderr)))
     finally:
         stop()
     try:
-        write_outputs(lp, res, args.out, elements=args.elements, progress=not args.quiet)
+        res.save(args.out, progress=not args.quiet)
     except OSError as exc:
         raise cannot_write(args.out, exc) from None
     v = res.verification
     if not args.quiet:
         print(f"optimised {lp.model.meta.name}: objective {res.objective_value:.5g}, "
-              f"{res.solver['iterations']} IPOPT iterations in {len(res.rounds)} round(s), "
+              f"{res.iterations} IPOPT iterations in {len(res.rounds)} round(s), "
               f"{res.wall_time_s:.1f} s; forward peak tension "
-              f"{v['forward_peak_tension_N'] / 1e3:.1f} kN on {v['elements']} elements; "
-              "verification " + ("passed" if v["passed"] else "FAILED"))
+              f"{res.forward_peak_tension_N / 1e3:.1f} kN on {v['elements']} elements; "
+              "verification " + ("passed" if res.verified else "FAILED"))
         for d in res.schedule.drives:
             print(f"  {d.name}: T0 {d.T0_s:.3f}  T1 {d.T1_s:.3f}  T2 {d.T2_s:.3f}  "
                   f"Tf {d.Tf_s:.3f}  Ts {d.Ts_s:.3f} s")
         print(f"wrote {args.out}/schedule.json, metrics.json, report.md and figures")
-    if not v["passed"]:
-        first = v["mismatches"][0]
-        raise ComputationError(f"verification failed: {first['limit']} at {first['where']} "
-                               f"({first['value']:.4g} against {first['bound']:.4g} "
-                               f"{first['unit']}); outputs written to {args.out} for inspection")
+    if not res.verified:
+        raise ComputationError(f"{res.failure_message()}; outputs written to {args.out} for "
+                               f"inspection")
     return 0
 
 
@@ -640,7 +563,11 @@ def main(argv: list[str] | None = None) -> int:
     number, no output written (the outputs are written as a set, see seqopt.io). An
     interrupt CasADi swallowed (and reported as a failure) is recognised by the handler's
     record."""
+    import os
     import signal
+
+    # before any BLAS library loads (numpy's, CasADi's): one thread, reproducible solves
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
     from seqopt.io import handle_interrupts, interrupted
 

@@ -1,5 +1,8 @@
 """Pushing the tables to a controller over OPC UA (asyncua client), as one hand-over.
 
+asyncua is the ``opcua`` extra (``pip install 'seqopt[opcua]'``) and is imported only
+when a push runs; without it :func:`require_asyncua` says so in one line.
+
 Each exported drive's table goes to one node, in order: the first ``--node`` receives the
 first drive's table (the schedule's order, or the order given with ``--drives``). A table
 node must be a writable array of Float (IEC REAL); a plain list of Python floats would go
@@ -75,6 +78,15 @@ class PushError(SeqoptError):
     """The controller could not be reached or refused the tables."""
 
 
+def require_asyncua() -> None:
+    """Refuse, in one line, a push without the OPC UA client (the ``opcua`` extra)."""
+    try:
+        import asyncua  # noqa: F401
+    except ImportError:
+        raise SeqoptError("seqopt push needs the OPC UA client asyncua, which is not "
+                          "installed: pip install 'seqopt[opcua]'") from None
+
+
 def check_endpoint(endpoint: str) -> str:
     """``endpoint`` if it reads ``opc.tcp://HOST[:PORT][/path]``, else an InputError."""
     try:
@@ -88,6 +100,7 @@ def check_endpoint(endpoint: str) -> str:
 
 
 def _parse_node(text: str, option: str):
+    require_asyncua()
     from asyncua import ua
 
     try:
@@ -111,6 +124,7 @@ def handover_nodes(nodes: list[str], flag_node: str | None = None,
                    checksum_node: str | None = None) -> tuple[str, str]:
     """The flag and checksum node ids: as given, else derived from the first table node
     (see the module doc). InputError when a default cannot be derived."""
+    require_asyncua()
     from asyncua import ua
 
     out = []
@@ -461,6 +475,7 @@ async def _close(client, timeout_s: float) -> None:
 def _targets(sampled: SampledSchedule, nodes: list[str], flag_node: str | None,
              checksum_node: str | None):
     """The table, flag and checksum targets with their values; InputError for bad ids."""
+    require_asyncua()
     from asyncua import ua
 
     node_ids = _parse_nodes(nodes, sampled)
