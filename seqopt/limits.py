@@ -11,11 +11,11 @@ Limits (problem file, ``[limits]``):
 
 * ``max_tension``: every element at most the belt's rating (or ``max_tension_N``);
 * ``min_tension``: every element at least ``min_tension_N`` (default: the sag limit,
-  section 2.7);
+  eq 4.1);
 * ``takeup_travel``: the take-up inside its stops less ``takeup_margin_m``;
 * ``traction``: each drive within its contact's limit times ``traction_utilisation``: a
-  point contact's mu_eff F of all its wheels (eq 3.22) and its rating; a pulley's
-  Euler-Eytelwein limit on the slack-side tension (eq 3.1: the outgoing span when it
+  point contact's mu_eff F of all its wheels (eq 3.2) and its rating; a pulley's
+  Euler-Eytelwein limit on the slack-side tension (eq 4.89: the outgoing span when it
   drives, the incoming one when it brakes) and its rating;
 * ``slip_fraction``: a point contact's traction at most the traction of the slip
   fraction ``max_slip_fraction`` (eq 3.24), which is the slip fraction bound itself (of a
@@ -95,7 +95,7 @@ class Violation:
 
 def min_tension_on_mesh_N(problem: LoadedProblem, mesh) -> np.ndarray:
     """Least allowed tension per element: the problem's, or the model's sag limit (the
-    tension that keeps the sag between idlers within its fraction, section 2.7), N."""
+    tension that keeps the sag between idlers within its fraction, eq 4.1), N."""
     if problem.problem.limits.min_tension_N is not None:
         return np.full(mesh.n_elements, problem.problem.limits.min_tension_N)
     return sag_limited_tension_N(mesh.weight_N_per_m, mesh.idler_spacing_m,

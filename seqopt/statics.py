@@ -156,40 +156,41 @@ def steady_tensions(mesh: Mesh) -> StaticState:
     rest = rest_tensions_N(mesh, refuse_negative=False)
     EA = static_stiffness_N(model)
     troughed = model.kind == "troughed"
-    w = mesh.weight_N_per_m
+    weight_N_per_m = mesh.weight_N_per_m
     T = np.empty(n)
     t_node = mesh.takeup_node
     fixed_force = model.takeup.kind in ("gravity", "winch_force")
-    for _a, _b, first, count in sections(mesh):
+    for from_drive, to_drive, first, count in sections(mesh):
         elems = section_elements(first, count, n)
-        rel = _profile(first, count, n, node_force)
+        rise_N = _profile(first, count, n, node_force)
         if fixed_force and t_node in elems:
             # the take-up pins the tension of the element that leaves it
             j = int(np.nonzero(elems == t_node)[0][0])
-            T[elems] = rel - rel[j] + model.takeup.span_tension_at_rest_N
+            T[elems] = rise_N - rise_N[j] + model.takeup.span_tension_at_rest_N
             continue
-        target = _elongation_m(rest[elems], w[elems], mesh.idler_spacing_m[elems], EA,
-                               mesh.element_length_m, troughed)
+        weight, spacing = weight_N_per_m[elems], mesh.idler_spacing_m[elems]
+        target = _elongation_m(rest[elems], weight, spacing, EA, mesh.element_length_m, troughed)
 
-        def mismatch(c):
-            return _elongation_m(c + rel, w[elems], mesh.idler_spacing_m[elems], EA,
-                                 mesh.element_length_m, troughed) - target
+        def mismatch(offset_N):
+            return _elongation_m(offset_N + rise_N, weight, spacing, EA, mesh.element_length_m,
+                                 troughed) - target
 
-        lo = 1.0 - rel.min() if troughed else -rel.max() - 10 * rest.max()
-        hi = rest.max() + abs(rel).max() + 1e6
+        lo = 1.0 - rise_N.min() if troughed else -rise_N.max() - 10 * rest.max()
+        hi = rest.max() + abs(rise_N).max() + 1e6
         try:
-            c = brentq(mismatch, lo, hi, xtol=1e-6)
+            offset_N = brentq(mismatch, lo, hi, xtol=1e-6)
         except ValueError:
             raise ComputationError(
-                f"section {_a}->{_b}: no positive tension keeps its length; the drag between "
-                f"these drives exceeds what the belt can carry slack") from None
-        T[elems] = c + rel
+                f"section {from_drive}->{to_drive}: no positive tension keeps its length; the "
+                f"drag between these drives exceeds what the belt can carry slack") from None
+        T[elems] = offset_N + rise_N
     drives = []
     for name, node in zip(mesh.drive_names, mesh.drive_nodes):
         t_in, t_out = T[(node - 1) % n], T[node]
         traction = t_in - t_out + node_force[node]
         drives.append(_drive_demand(mesh, name, node, traction, t_in + node_force[node], t_out))
-    sag_limit = belt_physics.sag_limited_tension_N(w, mesh.idler_spacing_m, model.sag_limit_fraction)
+    sag_limit = belt_physics.sag_limited_tension_N(weight_N_per_m, mesh.idler_spacing_m,
+                                                   model.sag_limit_fraction)
     return StaticState(mesh=mesh, element_tension_N=T, rest_tension_N=rest, drives=tuple(drives),
                        sag_limit_N=sag_limit)
 

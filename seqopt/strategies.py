@@ -51,10 +51,11 @@ def reference_profile(model: ConveyorModel, duration_s: float | None = None) -> 
 def tf_for_distance_s(distance_m, T0_s, T1_s, T2_s, Ts_s, creep_speed_m_s, speed_m_s) -> float:
     """The S-curve end Tf that makes a profile travel ``distance_m`` by Ts (eq 6.26 solved
     for Tf), s."""
-    vc, v = creep_speed_m_s, speed_m_s
-    before = vc * (T1_s - T0_s) / 2.0 + vc * (T2_s - T1_s)
-    # x = before + (vc + v)/2 (Tf - T2) + v (Ts - Tf), linear in Tf
-    return (distance_m - before + 0.5 * (vc + v) * T2_s - v * Ts_s) / (0.5 * (vc - v))
+    v_creep, v_run = creep_speed_m_s, speed_m_s
+    before = v_creep * (T1_s - T0_s) / 2.0 + v_creep * (T2_s - T1_s)
+    # x = before + (v_creep + v_run)/2 (Tf - T2) + v_run (Ts - Tf), linear in Tf
+    return ((distance_m - before + 0.5 * (v_creep + v_run) * T2_s - v_run * Ts_s)
+            / (0.5 * (v_creep - v_run)))
 
 
 def _closing(name: str, prof: DriveProfile, offset_s: float = 0.0) -> DriveProfile:

@@ -152,22 +152,24 @@ class BeltDynamics:
     # ------------------------------------------------------------------ physics
     def reference(self, t, p, k):
         """Reference speed and acceleration of drive k at time t (section 4.3, Fig. 6.21)."""
-        T0, T1, T2, Tf, Ts, vc, vr, t_stop = (p[PARAMS_PER_DRIVE * k + j]
-                                               for j in range(PARAMS_PER_DRIVE))
+        T0, T1, T2, Tf, Ts, v_creep, v_run, t_stop = (p[PARAMS_PER_DRIVE * k + j]
+                                                       for j in range(PARAMS_PER_DRIVE))
         shape = self.shapes[k]
-        v_start = profiles.start_speed_m_s(t, T0, T1, T2, Tf, vc, vr, shape)
-        a_start = profiles.start_acceleration_m_s2(t, T0, T1, T2, Tf, vc, vr, shape)
-        v_stop = profiles.stop_speed_m_s(t, t_stop, Ts, T0, T1, T2, Tf, vc, vr, shape)
-        a_stop = profiles.stop_acceleration_m_s2(t, t_stop, Ts, T0, T1, T2, Tf, vc, vr, shape)
+        v_start = profiles.start_speed_m_s(t, T0, T1, T2, Tf, v_creep, v_run, shape)
+        a_start = profiles.start_acceleration_m_s2(t, T0, T1, T2, Tf, v_creep, v_run, shape)
+        v_stop = profiles.stop_speed_m_s(t, t_stop, Ts, T0, T1, T2, Tf, v_creep, v_run, shape)
+        a_stop = profiles.stop_acceleration_m_s2(t, t_stop, Ts, T0, T1, T2, Tf, v_creep, v_run,
+                                                 shape)
         before = t < t_stop
         return m.if_else(before, v_start, v_stop), m.if_else(before, a_start, a_stop)
 
     def reference_position_m(self, t, p, k):
         """Reference position of drive k at time t, the integral of :meth:`reference`'s
         speed (start, then stop), m."""
-        T0, T1, T2, Tf, Ts, vc, vr, t_stop = (p[PARAMS_PER_DRIVE * k + j]
-                                               for j in range(PARAMS_PER_DRIVE))
-        return profiles.stop_position_m(t, t_stop, Ts, T0, T1, T2, Tf, vc, vr, self.shapes[k])
+        T0, T1, T2, Tf, Ts, v_creep, v_run, t_stop = (p[PARAMS_PER_DRIVE * k + j]
+                                                       for j in range(PARAMS_PER_DRIVE))
+        return profiles.stop_position_m(t, t_stop, Ts, T0, T1, T2, Tf, v_creep, v_run,
+                                        self.shapes[k])
 
     def held_on_reference(self, t, y, p, lib):
         """The state ``y`` with each velocity-held drive's node exactly on its reference
@@ -496,7 +498,8 @@ def _pouch_stations(mesh: Mesh, order, rest, K0, K1, C1) -> dict:
         a1 = min(2.0 * d.point_contact.wheel_width_m / b.width_m, 0.9)  # eq 6.9: A1 = 2 w_d t
         belt_here = b.mass_kg_per_m * Le
         load_here = 0.5 * (mesh.load_kg_per_m[i] + mesh.load_kg_per_m[(i - 1) % n]) * Le
-        idler_here = 0.5 * (mesh.idler_reduced_kg_per_m[i] + mesh.idler_reduced_kg_per_m[i - 1]) * Le
+        idler_here = 0.5 * (mesh.idler_reduced_kg_per_m[i]
+                            + mesh.idler_reduced_kg_per_m[i - 1]) * Le
         sin_here = 0.5 * (mesh.sin_angle[i] + mesh.sin_angle[(i - 1) % n])
         idx.append(k)
         a1s.append(a1)

@@ -3,12 +3,13 @@
 Robinson (2016), chapter 2 (after Rudolphi & Reicks and Nuttall). The bottom cover of
 thickness ``h`` is a one-dimensional Winkler foundation: independent fibres, each a
 generalised Maxwell (Prony) solid strained by ``eps = w / h``: an equilibrium spring
-``E_inf`` (the thesis's ``E0``) in parallel with Maxwell arms, arm ``i`` a spring ``E_i``
-in series with a dashpot of relaxation time ``tau_i`` (Fig. 2.1, eqs 2.2-2.4). A rigid
-roll indents the cover by ``Z0`` at its centreline while the belt runs at speed ``v``. Because the cover stiffens while it is being compressed and has not
-recovered when the roll surface leaves it, the pressure ahead of the axle exceeds the
-pressure behind it; the forward shift of the load is a retarding moment, and with the
-roll free to spin the belt feels the drag ``F_drag = M / R1`` (eq. 2.19).
+``E_inf`` (the thesis's ``E0``) in parallel with Maxwell arms, arm ``i`` a spring
+``E_i`` in series with a dashpot of relaxation time ``tau_i`` (Fig. 2.1, eqs 2.2-2.4). A
+rigid roll indents the cover by ``Z0`` at its centreline while the belt runs at speed
+``v``. Because the cover stiffens while it is being compressed and has not recovered
+when the roll surface leaves it, the pressure ahead of the axle exceeds the pressure
+behind it; the forward shift of the load is a retarding moment, and with the roll free
+to spin the belt feels the drag ``F_drag = M / R1`` (eq. 2.19).
 
 Geometry and sign conventions
 -----------------------------

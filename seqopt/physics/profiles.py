@@ -94,13 +94,13 @@ def start_position_m(t_s, T0_s, T1_s, T2_s, Tf_s, creep_speed_m_s, speed_m_s, sh
     :func:`start_speed_m_s`; at t = Ts it is eq 6.26), m."""
     d1 = m.fmax(T1_s - T0_s, _EPS_S)
     d2 = m.fmax(Tf_s - T2_s, _EPS_S)
-    vc, v = creep_speed_m_s, speed_m_s
+    v_creep, v_run = creep_speed_m_s, speed_m_s
     u = m.fmin(m.fmax(t_s - T0_s, 0.0), T1_s - T0_s)  # time into the ramp
-    ramp = vc * u**2 / (2.0 * d1)
-    creep = vc * m.fmin(m.fmax(t_s - T1_s, 0.0), T2_s - T1_s)
+    ramp = v_creep * u**2 / (2.0 * d1)
+    creep = v_creep * m.fmin(m.fmax(t_s - T1_s, 0.0), T2_s - T1_s)
     tau = _clip01((t_s - T2_s) / d2)
-    s_part = vc * tau * d2 + (v - vc) * d2 * s_curve_integral(tau, shape)
-    run = v * m.fmax(t_s - Tf_s, 0.0)
+    s_part = v_creep * tau * d2 + (v_run - v_creep) * d2 * s_curve_integral(tau, shape)
+    run = v_run * m.fmax(t_s - Tf_s, 0.0)
     return ramp + creep + s_part + run
 
 
@@ -120,28 +120,28 @@ def segment_motion(segment: str, t_s, T0_s, T1_s, T2_s, Tf_s, creep_speed_m_s, s
     of the speed (eq 6.26 at t = Ts); the S-curve is Harrison's (eq 4.84), Nordell's
     (eqs 4.85-4.86) or linear.
     """
-    vc, v = creep_speed_m_s, speed_m_s
+    v_creep, v_run = creep_speed_m_s, speed_m_s
     zero = 0.0 * t_s
     if segment == "rest":
         return zero, zero, zero
-    ramp_end_m = vc * (T1_s - T0_s) / 2.0
+    ramp_end_m = v_creep * (T1_s - T0_s) / 2.0
     if segment == "ramp":
-        if vc == 0:  # no creep speed: the ramp has no length and moves nothing
+        if v_creep == 0:  # no creep speed: the ramp has no length and moves nothing
             return zero, zero, zero
         u = t_s - T0_s
         d1 = T1_s - T0_s
-        return vc * u**2 / (2.0 * d1), vc * u / d1, vc / d1 + zero
-    creep_end_m = ramp_end_m + vc * (T2_s - T1_s)
+        return v_creep * u**2 / (2.0 * d1), v_creep * u / d1, v_creep / d1 + zero
+    creep_end_m = ramp_end_m + v_creep * (T2_s - T1_s)
     if segment == "creep":
-        return ramp_end_m + vc * (t_s - T1_s), vc + zero, zero
+        return ramp_end_m + v_creep * (t_s - T1_s), v_creep + zero, zero
     d2 = Tf_s - T2_s
     if segment == "s_curve":
         tau = (t_s - T2_s) / d2
-        x = creep_end_m + vc * tau * d2 + (v - vc) * d2 * s_curve_integral(tau, shape)
-        return (x, vc + (v - vc) * s_curve_fraction(tau, shape),
-                (v - vc) * s_curve_rate(tau, shape) / d2)
+        x = creep_end_m + v_creep * tau * d2 + (v_run - v_creep) * d2 * s_curve_integral(tau, shape)
+        return (x, v_creep + (v_run - v_creep) * s_curve_fraction(tau, shape),
+                (v_run - v_creep) * s_curve_rate(tau, shape) / d2)
     if segment == "run":
-        return creep_end_m + (vc + v) * d2 / 2.0 + v * (t_s - Tf_s), v + zero, zero
+        return creep_end_m + (v_creep + v_run) * d2 / 2.0 + v_run * (t_s - Tf_s), v_run + zero, zero
     raise ValueError(f"unknown profile segment '{segment}' (one of "
                      f"{', '.join(PROFILE_SEGMENTS)})")
 
