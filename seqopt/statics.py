@@ -52,13 +52,13 @@ class DriveDemand:
 
     @property
     def utilisation(self) -> float:
-        """|traction| / limit (dimensionless): above 1 the drive cannot transmit it; a
+        """``|traction| / limit`` (dimensionless): above 1 the drive cannot transmit it; a
         braking (regenerating) drive's negative traction counts by its magnitude."""
         return abs(self.traction_N) / self.limit_N if self.limit_N > 0 else float("inf")
 
     @property
     def ok(self) -> bool:
-        """Whether the drive can transmit its demand: |traction| <= limit."""
+        """Whether the drive can transmit its demand: ``|traction| <= limit``."""
         return abs(self.traction_N) <= self.limit_N
 
 

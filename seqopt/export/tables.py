@@ -163,7 +163,7 @@ def profile_speed(drive: DriveProfile, t_s) -> np.ndarray:
 
 
 def interpolation_error(drive: DriveProfile, dt_s: float, values_m_s: np.ndarray) -> float:
-    """Largest |table interpolation - profile|, m/s, checked at every interval's quarter
+    """Largest ``|table interpolation - profile|``, m/s, checked at every interval's quarter
     points and at the profile's breakpoints (where a kink between samples errs most)."""
     n = len(values_m_s) - 1
     t_grid = np.arange(n + 1) * dt_s

@@ -60,7 +60,7 @@ no longer touches it; negative stress is never integrated (section 2.3).
 
 Integrating by parts with ``d/ds [s^k phi_k(-s/lambda)] = s^(k-1) phi_(k-1)(-s/lambda)``
 gives the strip's load and moment about the axle per unit width over ``0 <= s <= L``,
-``L = a + b`` (eqs. 2.17-2.18 inner integrals), in closed form:
+``L = a + b`` (eqs. 2.17-2.18 inner integrals), in closed form::
 
     R1 h q = E_inf (a L^2/2 - L^3/6) + sum_i E_i [a L^2 phi2 - L^3 phi3]
     R1 h m = E_inf (a^2 L^2/2 - a L^3/2 + L^4/8)

@@ -1,7 +1,7 @@
 """Drive speed profiles for starting and stopping (section 4.3, Figs. 4.15, 6.16, 6.21).
 
 The breakpoint form of Fig. 6.21: breakpoints T0 <= T1 <= T2 <= Tf (s), creep speed v_c
-and running speed v (m/s):
+and running speed v (m/s)::
 
     t < T0          : 0
     T0 <= t < T1    : linear ramp 0 -> v_c             (breakaway to the inspection speed)

@@ -290,8 +290,8 @@ MEANINGS: dict[str, str] = {
                                "tension.",
     "Objective.oscillation": "Weight of the mean squared tension deviation from running "
                              "in the settle window.",
-    "Objective.reversal": "Weight of the squared negative traction, summed over drives "
-                          "and time.",
+    "Objective.reversal": "Weight of the mean squared traction below zero over the "
+                          "reference tension squared.",
     "Objective.start_time": "Weight of the start's duration (or latest T0) over Ts.",
     "Decision.min_duration_s": "Shortest start; set, the duration Ts is free between it and "
                                "`start.duration_s`.",
