@@ -139,6 +139,8 @@ TASK = '[task]\nkind = "simulate"\nstrategy = "concurrent"\n'
      ["parameters[0]", "no entry named 'D9'", "D1, D2"]),
     ('[[parameters]]\npath = "drives[7].distance_from_head_m"\nvalues = [1.0]\n' + TASK,
      ["parameters[0]", "2 entries"]),
+    ('[[parameters]]\npath = "drives.distance_from_head_m"\nvalues = [1.0]\n' + TASK,
+     ["parameters[0]", "'drives' is a list", "drives[*]"]),
     ('[[parameters]]\npath = "belt..width_m"\nvalues = [1.0]\n' + TASK,
      ["parameters[0].path"]),
     ('[[parameters]]\npath = "takeup.counterweight_mass_kg"\nvalues = [nan]\n' + TASK,
@@ -170,6 +172,16 @@ def test_bad_sweep_files_are_one_line_errors(tmp_path, capsys, text, needles):
     assert err.startswith("seqopt: error: ")
     for n in needles:
         assert n in err, err
+
+
+def test_a_mesh_too_coarse_for_the_layout_is_refused_before_running(tmp_path, capsys):
+    f = tmp_path / "coarse.toml"
+    f.write_text(SMOKE.read_text().replace("elements = 8", "elements = 4")
+                 .replace('"smoke_problem.toml"', f'"{PROBLEM}"'))
+    code = main(["sweep", str(f), "--out", str(tmp_path / "o"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "elements: 4 elements put" in err, err
+    assert len(err.strip().splitlines()) == 1 and not (tmp_path / "o").exists()
 
 
 def test_scheduler_and_workers_together_are_refused(tmp_path, capsys):

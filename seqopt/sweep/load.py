@@ -105,6 +105,7 @@ def load_sweep(path: str | Path) -> LoadedSweep:
         LoadedProblem(problem, model, src)
     except InputError as exc:
         raise InputError(src, field, f"{exc.field}: {exc.reason}") from None
+    _check_mesh(model, problem, sweep, src)
     schedule_doc = None
     if task.schedule is not None:
         spath = _named_file(task.schedule, folder, "problems", "task.schedule", src)
@@ -127,3 +128,17 @@ def _check_scenarios(sweep: Sweep, model_doc: dict, problem_doc: dict, src: str)
             build_point(model_doc, problem_doc, sweep.parameters, s.values)
         except InputError as exc:
             raise InputError(src, f"task.scenarios[{j}]", str(exc)) from None
+
+
+def _check_mesh(model, problem, sweep: Sweep, src: str) -> None:
+    """The base model's mesh of every loading case, as the points will build it: a mesh
+    that cannot hold the layout (two drives on one node) is refused here."""
+    from seqopt.model.mesh import build_mesh
+
+    elements = sweep.elements if sweep.elements is not None else problem.elements
+    field = "elements" if sweep.elements is not None else "problem"
+    for case in problem.loading:
+        try:
+            build_mesh(model, case, elements)
+        except InputError as exc:
+            raise InputError(src, field, exc.reason) from None

@@ -84,6 +84,9 @@ def _slots(doc: dict, steps: list[Step], what: str) -> list[tuple[dict, str]]:
                     nxt.append((t, step.key))
                     continue
                 child = t.setdefault(step.key, {})
+                if isinstance(child, list):
+                    raise PathError(f"'{where}' is a list: select an entry ({step.key}[0], "
+                                    f"{step.key}[NAME] or {step.key}[*])")
                 if not isinstance(child, dict):
                     raise PathError(f"'{where}' is a value, not a table")
                 nxt.append(child)
@@ -189,12 +192,7 @@ def check_parameters(model_doc: dict, problem_doc: dict, parameters: list[Parame
                 shown = v if isinstance(v, str) else f"{v:g}"
                 factor = " (times the base value)" if p.relative else ""
                 raise InputError(source, f"parameters[{i}]",
-                                 f"{p.path} = {shown}{factor}: {_without_source(exc)}") from None
-
-
-def _without_source(exc: InputError) -> str:
-    """An error about a point's document: the document, the field and the reason."""
-    return str(exc)
+                                 f"{p.path} = {shown}{factor}: {exc}") from None
 
 
 def base_value(model_doc: dict, problem_doc: dict, p: Parameter):

@@ -30,7 +30,6 @@ from seqopt.sweep.params import base_value
 TIMING_COLUMNS = ("wall_time_s", "compile_time_s", "compiled", "worker")
 """Columns that say how a point ran, not what it computed: they differ between runs."""
 
-FLAG_COLUMNS = ("limits_ok", "broken_limits", "slack")
 
 
 def columns(loaded: LoadedSweep) -> list[tuple[str, str]]:

@@ -53,6 +53,6 @@ def _plain(value):
 
 def _check_count(count: int, sampling: Sampling, source: str) -> None:
     if count > MAX_POINTS:
-        raise InputError(source, "parameters", f"the {sampling.method} has {count} points, more than "
-                                               f"{MAX_POINTS}; use fewer values or a "
-                                               f"latin_hypercube or sobol sample")
+        raise InputError(source, "parameters",
+                         f"the {sampling.method} has {count} points, more than {MAX_POINTS}; "
+                         f"use fewer values or a latin_hypercube or sobol sample")

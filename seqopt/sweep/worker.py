@@ -95,9 +95,10 @@ def limit_margins(lp, result) -> dict[str, float]:
 
 def run_metrics(lp, results, tolerance: float) -> dict:
     """A point's metrics over its runs (one per loading case): extremes of tension,
-    take-up travel (and its largest either way), traction and slip, each limit's least margin (``<limit>_margin_
-    fraction``), the worst of them, the number of limits broken by more than
-    ``tolerance`` (:func:`seqopt.limits.check_limits`), and whether the belt went slack."""
+    take-up travel (and its largest either way), traction and slip; each limit's least
+    margin (``<limit>_margin_fraction``) and the worst of them; the number of limits
+    broken by more than ``tolerance`` (:func:`seqopt.limits.check_limits`); whether the
+    belt went slack."""
     from seqopt.limits import check_limits
 
     margins: dict[str, float] = {}
