@@ -357,3 +357,49 @@ def test_robustness_of_a_robust_optimum(scheduler, tmp_path):
     assert np.corrcoef(np.argsort(np.argsort(loads)), np.argsort(np.argsort(peaks)))[0, 1] > 0.5
     for r in rows:
         assert math.isfinite(r["worst_margin_fraction"])
+
+
+def test_each_point_optimised(scheduler, tmp_path):
+    out = tmp_path / "o"
+    code = main(["sweep", str(DATA / "sweep_smoke_optimise.toml"), "--out", str(out),
+                 "--quiet", "--scheduler", scheduler])
+    assert code == 0
+    rows = read_table(out / "results.parquet")
+    assert [r["counterweight_mass_kg"] for r in rows] == [17000.0, 22000.0]
+    for r in rows:
+        assert r["status"] == "ok" and r["verified"] and r["limits_ok"]
+        assert r["iterations"] > 0 and r["objective"] > 0
+        sched = json.loads(r["schedule_json"])
+        assert [d["name"] for d in sched["drives"]] == ["D1", "D2"]
+        assert all(d["Ts_s"] == 8.0 for d in sched["drives"])
+    # a heavier counterweight raises the tension the start must carry
+    assert rows[1]["peak_tension_N"] > rows[0]["peak_tension_N"]
+
+
+def test_sensitivity_of_a_one_at_a_time_sweep(tmp_path):
+    from seqopt.sweep.results import rank_correlations, sensitivity
+
+    f = tmp_path / "oat.toml"
+    f.write_text(f'problem = "{PROBLEM}"\n[sampling]\nmethod = "one_at_a_time"\n'
+                 '[[parameters]]\npath = "takeup.counterweight_mass_kg"\nlow = 15000.0\n'
+                 'high = 25000.0\npoints = 5\n[[parameters]]\nname = "modulus"\n'
+                 'path = "belt.carcass_modulus_MPa"\nvalues = [0.9, 1.1]\nrelative = true\n'
+                 '[task]\nkind = "simulate"\nstrategy = "concurrent"\n')
+    loaded = load_sweep(f)
+    assert len(loaded.points) == 1 + 5 + 2
+    recs = []
+    for i, v in enumerate(loaded.points):  # a metric of 2 N per kg, the modulus no effect
+        m = v.get("counterweight_mass_kg", 19500.0)
+        recs.append({"point": i, "values": v, "status": "ok", "error": None,
+                     "metrics": {"peak_tension_N": 2.0 * m, "limits_ok": True}})
+    from seqopt.sweep.results import rows
+
+    table = rows(loaded, recs)
+    assert table[0]["counterweight_mass_kg"] == 19500.0 and table[0]["modulus"] == 1.0
+    sens = {s["parameter"]: s for s in sensitivity(loaded, table, "peak_tension_N")}
+    # lowest and highest third of 15, 17.5, 19.5 (base), 20, 22.5, 25 t
+    assert sens["counterweight_mass_kg"]["low"] == pytest.approx(2 * (15000 + 17500) / 2)
+    assert sens["counterweight_mass_kg"]["high"] == pytest.approx(2 * (22500 + 25000) / 2)
+    assert sens["modulus"]["swing"] == pytest.approx(0.0)
+    rho = rank_correlations(loaded, table, "peak_tension_N")
+    assert rho["counterweight_mass_kg"] == pytest.approx(1.0)
