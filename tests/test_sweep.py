@@ -296,7 +296,11 @@ def test_each_worker_compiles_a_shared_model_once(scheduler, tmp_path):
     assert peaks == sorted(peaks, reverse=True)
 
 
-def test_an_interrupted_sweep_resumes_without_redoing_points(smoke_run, tmp_path, scheduler):
+@pytest.mark.parametrize("sig, group", [(signal.SIGTERM, False), (signal.SIGINT, True)])
+def test_an_interrupted_sweep_resumes_without_redoing_points(smoke_run, tmp_path, scheduler,
+                                                             sig, group):
+    """SIGTERM to the client, or SIGINT to its whole process group as a terminal's Ctrl-C
+    sends it (the workers ignore it: one line from the client, no worker's traceback)."""
     sweep = tmp_path / "slow.toml"
     # the smoke sweep again, on one worker: points come one at a time
     sweep.write_text(SMOKE.read_text().replace('"smoke_problem.toml"', f'"{PROBLEM}"'))
@@ -312,14 +316,18 @@ def test_an_interrupted_sweep_resumes_without_redoing_points(smoke_run, tmp_path
                 break
             time.sleep(0.02)
         assert proc.poll() is None, proc.communicate()
-        proc.send_signal(signal.SIGTERM)
+        if group:
+            os.killpg(proc.pid, sig)
+        else:
+            proc.send_signal(sig)
         _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-    assert proc.returncode == 128 + signal.SIGTERM, err
-    assert "interrupted by SIGTERM" in err and "run the same command again" in err
+    assert proc.returncode == 128 + sig, err
+    assert f"interrupted by {signal.Signals(sig).name}" in err
+    assert "run the same command again" in err
     assert len(err.strip().splitlines()) == 1, err
     saved = {p.name: p.read_bytes() for p in (out / "points").glob("0*.json")}
     assert 3 <= len(saved) < 9

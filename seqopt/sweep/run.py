@@ -140,6 +140,24 @@ class _Signal(BaseException):
 
 
 @contextmanager
+def _sigint_ignored():
+    """SIGINT ignored inside the block (in the main thread; elsewhere nothing changes).
+
+    Processes started meanwhile inherit the ignored signal, so that a Ctrl-C, which the
+    terminal sends to the whole process group, reaches the client alone: the client
+    stops the sweep and closes the cluster, and the workers print no traceback."""
+    try:
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+@contextmanager
 def dask_client(scheduler: str | None = None, workers: int | None = None,
                 connect_timeout_s: float = 20.0):
     """A ``distributed.Client``: of the scheduler at ``scheduler`` (an address such as
@@ -161,8 +179,9 @@ def dask_client(scheduler: str | None = None, workers: int | None = None,
             client.close()
         return
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=logging.ERROR)
+    with _sigint_ignored():  # inherited by the worker processes: the client handles Ctrl-C
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=logging.ERROR)
     try:
         client = Client(cluster)
         try:
