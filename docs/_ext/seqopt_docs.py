@@ -3,10 +3,14 @@
 ``seqopt-schema``: the field reference of an input file, generated at build time from its
 pydantic schema by :func:`seqopt.schema.reference.markdown`::
 
-    ```{seqopt-schema} seqopt.schema.model.ConveyorModel
-    :json: false
-    :label-prefix: model
+    ```{seqopt-schema} seqopt.schema.problem.SolverOptions
+    :label-prefix: options
+    :table: solver
     ```
+
+``:json: true`` writes JSON paths instead of TOML tables, ``:table:`` names the table the
+class stands for when it is not a file's top level, ``:heading-level:`` sets the
+headings' level (default 2).
 
 The generated Markdown is parsed in place, headings included, so the page shows exactly
 what the schema says.
@@ -33,7 +37,8 @@ class SchemaReference(SphinxDirective):
 
     required_arguments = 1
     option_spec = {"json": _flag, "label-prefix": directives.unchanged_required,
-                   "heading-level": directives.positive_int}
+                   "heading-level": directives.positive_int,
+                   "table": directives.unchanged_required}
 
     def run(self) -> list[nodes.Node]:
         from seqopt.schema.reference import markdown
@@ -42,7 +47,8 @@ class SchemaReference(SphinxDirective):
         schema = getattr(importlib.import_module(module_name), class_name)
         text = markdown(schema, json=self.options.get("json", False),
                         heading_level=self.options.get("heading-level", 2),
-                        label_prefix=self.options.get("label-prefix", "schema"))
+                        label_prefix=self.options.get("label-prefix", "schema"),
+                        root_table=self.options.get("table", ""))
         for module in ("seqopt.schema.reference", module_name):
             self.env.note_dependency(importlib.import_module(module).__file__)
         container = nodes.section()

@@ -566,10 +566,13 @@ def meaning_of(schema: type[BaseModel], name: str) -> str:
 
 
 # --------------------------------------------------------------------------- walking
-def schema_places(root: type[BaseModel], json: bool = False) -> dict[type, list[str]]:
+def schema_places(root: type[BaseModel], json: bool = False, root_table: str = ""
+                  ) -> dict[type, list[str]]:
     """Each class under ``root`` (``root`` first, then depth-first in field order) with the
-    places it appears: TOML ``[table]`` / ``[[array]]`` headers, or JSON paths."""
-    places: dict[type, list[str]] = {root: ["top level"]}
+    places it appears: TOML ``[table]`` / ``[[array]]`` headers, or JSON paths.
+    ``root_table`` is the table ``root`` itself stands for (``solver`` for
+    ``SolverOptions``; empty: the file's top level)."""
+    places: dict[type, list[str]] = {root: [f"`[{root_table}]`" if root_table else "top level"]}
 
     def walk(cls, path):
         for name, field in cls.model_fields.items():
@@ -584,15 +587,16 @@ def schema_places(root: type[BaseModel], json: bool = False) -> dict[type, list[
             places.setdefault(sub, []).append(place)
             walk(sub, key)
 
-    walk(root, "")
+    walk(root, root_table)
     return places
 
 
-def sections(root: type[BaseModel], json: bool = False, label_prefix: str = "schema"
-             ) -> list[Section]:
-    """The reference of the file whose root class is ``root``: one :class:`Section` per
-    class, fields in the schema's order."""
-    places = schema_places(root, json)
+def sections(root: type[BaseModel], json: bool = False, label_prefix: str = "schema",
+             root_table: str = "") -> list[Section]:
+    """The reference of the file whose root class is ``root`` (or of its table
+    ``root_table``, see :func:`schema_places`): one :class:`Section` per class, fields in
+    the schema's order."""
+    places = schema_places(root, json, root_table)
     labels = {cls: f"{label_prefix}-{cls.__name__.lower()}" for cls in places}
     out = []
     for cls, where in places.items():
@@ -633,13 +637,13 @@ def _docstring_markdown(doc: str) -> str:
 
 
 def markdown(root: type[BaseModel], json: bool = False, heading_level: int = 2,
-             label_prefix: str = "schema") -> str:
+             label_prefix: str = "schema", root_table: str = "") -> str:
     """The reference of ``root``'s file as MyST Markdown: per class a labelled heading, the
     places it appears, its docstring and a table of its fields (name, type, unit, default,
     bounds, meaning)."""
     hashes = "#" * heading_level
     parts = []
-    for sec in sections(root, json, label_prefix):
+    for sec in sections(root, json, label_prefix, root_table):
         parts.append(f"({sec.label})=\n{hashes} {sec.schema.__name__}\n")
         parts.append(("In " if sec.places != ("top level",) else "At the ")
                      + ", ".join(sec.places) + ".\n")
