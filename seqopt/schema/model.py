@@ -306,6 +306,90 @@ class PointContact(Strict):
         return self
 
 
+class SpeedControl(Strict):
+    """PI speed controller of a speed-controlled drive (``control = "speed"``), with droop.
+
+    Gains: ``proportional_gain_N_s_per_m`` and ``integral_gain_N_per_m`` (K_p, K_i at the
+    belt line), or ``bandwidth_rad_s`` and ``damping_ratio``, from which they follow for
+    the mass M the drive accelerates: K_p = 2 zeta w_n M, K_i = w_n^2 M, with
+    w_n = w_b / sqrt(1 + 2 zeta^2 + sqrt((1 + 2 zeta^2)^2 + 1)) the natural frequency of
+    the closed loop (K_p s + K_i) / (M s^2 + K_p s + K_i) whose -3 dB bandwidth is w_b
+    (:mod:`seqopt.physics.drive_control`). M is ``tuning_mass_kg``, or by default the
+    drive's share by rating of the loop's whole moving mass (belt, load, idlers, pulleys
+    and drives at the belt line): the mass it accelerates on a rigid belt when every drive
+    pulls in proportion to its rating.
+
+    The controller's force is limited smoothly to ``torque_limit_fraction`` of the rated
+    traction, motoring and braking; while the limit holds, the integrator is pulled back
+    with the tracking time ``tracking_time_s`` (anti-windup by back-calculation; default
+    half the integral time K_p / K_i). ``droop_percent`` lowers the speed reference by
+    that percentage of the running speed at rated traction (0: isochronous).
+    """
+
+    proportional_gain_N_s_per_m: Annotated[float, Field(
+        gt=0, le=1.0e10, description="K_p: force per speed error, at the belt line; give "
+                                     "with `integral_gain_N_per_m`.")] | None = None
+    integral_gain_N_per_m: Annotated[float, Field(
+        gt=0, le=1.0e12, description="K_i: force per integrated speed error (per metre "
+                                     "of position error).")] | None = None
+    bandwidth_rad_s: Annotated[float, Field(
+        gt=0, le=1.0e3, description="-3 dB bandwidth w_b of the closed speed loop, "
+                                    "instead of the gains.")] | None = None
+    damping_ratio: Annotated[float, Field(
+        gt=0, le=10.0, description="Damping ratio zeta of the closed speed loop, with "
+                                   "`bandwidth_rad_s`.")] = 0.7
+    tuning_mass_kg: Annotated[float, Field(
+        gt=0, le=MAX_MASS_KG, description="Mass at the belt line the bandwidth is tuned "
+                                          "for; unset: the drive's share by rating of the "
+                                          "loop's moving mass.")] | None = None
+    torque_limit_fraction: Annotated[float, Field(
+        gt=0, le=5.0, description="Torque limit as a fraction of the rated traction "
+                                  "(motoring and braking).")] = 1.0
+    tracking_time_s: Annotated[float, Field(
+        gt=0, le=1.0e4, description="Anti-windup tracking time T_t; unset: half the "
+                                    "integral time K_p / K_i.")] | None = None
+    droop_percent: Annotated[float, Field(
+        ge=0, le=50.0, description="Fall of the speed reference at rated traction, in "
+                                   "per cent of the running speed (0: isochronous).")] = 0.0
+
+    @model_validator(mode="after")
+    def _gains_or_bandwidth(self):
+        gains = (self.proportional_gain_N_s_per_m is not None,
+                 self.integral_gain_N_per_m is not None)
+        if gains[0] != gains[1]:
+            raise ValueError("give proportional_gain_N_s_per_m and integral_gain_N_per_m "
+                             "together")
+        if gains[0] == (self.bandwidth_rad_s is not None):
+            raise ValueError("give either the gains (proportional_gain_N_s_per_m, "
+                             "integral_gain_N_per_m) or bandwidth_rad_s")
+        if self.tuning_mass_kg is not None and self.bandwidth_rad_s is None:
+            raise ValueError("tuning_mass_kg tunes bandwidth_rad_s; with gains it is unused")
+        return self
+
+
+class SlaveControl(Strict):
+    """A slave drive (``control = "slave"``): it follows a master's torque.
+
+    The master's torque reference is passed in per unit of its rating; the slave applies
+    ``ratio`` times it per unit of its own rating (F_s = r F_m F_rated,s / F_rated,m), after
+    a first-order lag of ``delay_s`` (the drive bus and the torque loop; 0: none), limited
+    smoothly to ``torque_limit_fraction`` of its rating. The master is a drive with
+    ``control = "speed"`` or ``"torque"``.
+    """
+
+    master: Annotated[str, Field(
+        min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.\-]+$",
+        description="Name of the drive whose torque this one follows.")]
+    ratio: Annotated[float, Field(
+        gt=0, le=10.0, description="Slave torque per unit of its rating over the master's "
+                                   "per unit of its rating.")] = 1.0
+    delay_s: Annotated[float, Field(
+        ge=0, le=10.0, description="Time constant of the first-order lag between the "
+                                   "master's torque and the slave's (0: none).")] = 0.0
+    torque_limit_fraction: Annotated[float, Field(
+        gt=0, le=5.0, description="Torque limit as a fraction of the rated traction.")] = 1.0
+
+
 class Drive(Strict):
     """A drive station anywhere on either side.
 
@@ -317,7 +401,10 @@ class Drive(Strict):
     the traction is whatever that takes); ``torque`` leaves the node free with the drive's
     inertia, driven by a speed controller whose force saturates smoothly at the rating,
     F = F_rated tanh(k (v_ref - v) / F_rated) with gain ``speed_gain_N_s_per_m`` (default
-    10 F_rated per m/s). ``brake_force_N`` is the holding brake applied after a power failure.
+    10 F_rated per m/s); ``speed`` is a variable-speed drive with the PI speed controller
+    and droop of its ``[speed_control]`` table; ``slave`` follows a master's torque by its
+    ``[slave]`` table. ``speed``, ``torque`` and ``slave`` drives need a rating.
+    ``brake_force_N`` is the holding brake applied after a power failure.
     """
 
     name: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.\-]+$")]
@@ -330,15 +417,27 @@ class Drive(Strict):
     inertia_kg_m2: Annotated[float, Field(ge=0, le=1.0e6)] | None = None
     rated_traction_N: Force | None = None
     rated_torque_N_m: Force | None = None
-    control: Literal["velocity", "torque"] = "velocity"
+    control: Literal["velocity", "torque", "speed", "slave"] = "velocity"
     speed_gain_N_s_per_m: Force | None = None
+    speed_control: Annotated[SpeedControl | None, Field(
+        description="PI speed controller and droop (control `speed`).")] = None
+    slave: Annotated[SlaveControl | None, Field(
+        description="The master followed and the ratio (control `slave`).")] = None
     brake_force_N: NonNegForce = 0.0
 
     @model_validator(mode="after")
     def _consistent(self):
-        if self.control == "torque" and (self.rated_traction_N is None
-                                         and self.rated_torque_N_m is None):
-            raise ValueError("a torque-controlled drive needs rated_traction_N or rated_torque_N_m")
+        if self.control != "velocity" and (self.rated_traction_N is None
+                                           and self.rated_torque_N_m is None):
+            raise ValueError(f"a drive with control '{self.control}' needs rated_traction_N "
+                             f"or rated_torque_N_m")
+        for table, control in (("speed_control", "speed"), ("slave", "slave")):
+            given = getattr(self, table) is not None
+            if given and self.control != control:
+                raise ValueError(f"a [{table}] table is only for control '{control}' "
+                                 f"(this drive's control is '{self.control}')")
+            if not given and self.control == control:
+                raise ValueError(f"control '{control}' needs a [{table}] table")
         if self.kind == "pulley" and (self.pulley is None or self.point_contact is not None):
             raise ValueError("kind 'pulley' needs a [pulley] table and no [point_contact]")
         if self.kind == "point_contact" and (self.point_contact is None or self.pulley is not None):
@@ -653,6 +752,30 @@ class ConveyorModel(Strict):
             if self.kind == "troughed" and d.kind == "point_contact":
                 errors.append((f"drives[{i}].kind",
                                "point_contact drives grip a pouch belt; this model is troughed"))
+        errors += self._master_errors()
+        return errors
+
+    def _master_errors(self) -> list[tuple[str, str]]:
+        """Slaves whose master is unknown, themselves, a slave or velocity-held."""
+        by_name = {d.name: d for d in self.drives}
+        errors = []
+        for i, d in enumerate(self.drives):
+            if d.slave is None:
+                continue
+            field, master = f"drives[{i}].slave.master", by_name.get(d.slave.master)
+            if master is None:
+                errors.append((field, f"no drive is named '{d.slave.master}' (drives: "
+                                      f"{', '.join(by_name)})"))
+            elif master is d:
+                errors.append((field, f"drive '{d.name}' cannot be its own master"))
+            elif master.control == "slave":
+                errors.append((field, f"master '{master.name}' is itself a slave (of "
+                                      f"'{master.slave.master}'); follow a speed-controlled "
+                                      f"drive"))
+            elif master.control == "velocity":
+                errors.append((field, f"master '{master.name}' is velocity-held, so it has "
+                                      f"no torque reference to follow; give it control "
+                                      f"'speed'"))
         return errors
 
     # ------------------------------------------------------------------ geometry helpers
