@@ -46,12 +46,14 @@ UNIT_SUFFIXES = (
     ("_kg_m2", "kg m²"),
     ("_m_s3", "m/s³"),
     ("_m_s2", "m/s²"),
+    ("_rad_s", "rad/s"),
     ("_m_s", "m/s"),
     ("_N_m", "N m"),
     ("_Pa_s", "Pa s"),
     ("_MPa", "MPa"),
     ("_cSt", "cSt"),
     ("_deg", "degree"),
+    ("_percent", "%"),
     ("_Pa", "Pa"),
     ("_kg", "kg"),
     ("_N", "N"),
@@ -68,6 +70,7 @@ DIMENSIONLESS = frozenset({
     "peak_traction", "oscillation", "reversal", "start_time", "elastic_weight",
     "peak_rows_fraction", "tol", "acceptable_tol", "mu_max", "limit_tolerance",
     "peak_agreement", "displacement_tolerance", "objective_value",
+    "damping_ratio", "torque_limit_fraction", "ratio",
 })
 """Numeric fields whose value has no unit (a ratio, a coefficient, a weight)."""
 
@@ -194,8 +197,9 @@ MEANINGS: dict[str, str] = {
     "Drive.rated_traction_N": "Rated traction at the belt.",
     "Drive.rated_torque_N_m": "Rated torque, instead of `rated_traction_N` (divided by the "
                               "drive radius).",
-    "Drive.control": "Speed-held drive node (`velocity`) or a speed controller with "
-                     "saturating force (`torque`).",
+    "Drive.control": "Speed-held drive node (`velocity`), a speed controller with "
+                     "saturating force (`torque`), a PI speed controller with droop "
+                     "(`speed`) or a follower of a master's torque (`slave`).",
     "Drive.speed_gain_N_s_per_m": "Gain k of the torque-controlled drive's speed controller; "
                                   "unset: 10 F_rated per m/s.",
     "Drive.brake_force_N": "Holding brake force applied after a power failure.",
