@@ -17,6 +17,9 @@ State vector (all SI), in this order:
 * ``xc``, ``vc``: take-up travel (m, downward, paying out belt) and its speed.
 * ``xs[k]``, ``vs[k]`` for every point-contact drive of a pouch: the suspended pouch
   mass (eqs 6.19-6.23).
+* ``z[j]`` for every speed-controlled drive: its PI controller's integrator, the integral
+  of the speed error after droop (m); ``phi[j]`` for every slave with a lag: the master's
+  force it follows, per unit of the master's rating (:mod:`seqopt.model.control`).
 
 Forces are written as a rest value plus the response to displacement from rest, so the
 initial state of every loading case is exactly ``x = v = 0``, ``F = T_rest``: the static
@@ -28,7 +31,11 @@ without it (pouch belts, eqs 6.5-6.8).
 
 Node law (eq 4.35): M dv/dt = F_i - F_(i-1) - M_g g sin(theta) - F_drag(v) + F_drive.
 A velocity-controlled drive replaces its node's equation by dv/dt = a_ref(t) while it has
-power; its traction is computed afterwards from the node balance (section 4.2.6).
+power; its traction is computed afterwards from the node balance (section 4.2.6). Every
+other drive's F_drive is its motor's force: a speed-controlled drive's PI controller on
+its reference speed, with droop and a smooth torque limit; a slave's share of its
+master's force; a torque-controlled drive's saturating speed controller
+(:mod:`seqopt.physics.drive_control`).
 
 Parameters ``p`` (one vector, so a schedule can be changed without rebuilding): per
 drive in running order ``T0, T1, T2, Tf, Ts, v_creep, v_run, t_stop``, then
@@ -42,11 +49,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from seqopt.model import contact
+from seqopt.model.control import ControlPlan, control_plan, limited_N, loop_moving_mass_kg
 from seqopt.model.drag import running_drag_N_per_m
-from seqopt.model.mesh import Mesh, lump_to_nodes
+from seqopt.model.mesh import Mesh, build_mesh, lump_to_nodes
 from seqopt.model.rest import node_gravity_N, rest_tensions_N
 from seqopt.physics import _math as m
 from seqopt.physics import belt as bp
+from seqopt.physics import drive_control as dc
 from seqopt.physics import profiles
 from seqopt.physics.gravity import GRAVITY_M_S2, gravity_force_N
 from seqopt.physics.indentation import irr_velocity_factor
@@ -103,6 +112,8 @@ class BeltDynamics:
     pouch_shear_k_N_per_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     pouch_shear_rest_N: np.ndarray = field(default_factory=lambda: np.zeros(0))
     anti_rollback_N_s_per_m: float = 0.0
+    # speed loops and slaves (drives indexed in running order)
+    control: ControlPlan = field(default_factory=ControlPlan)
 
     # ------------------------------------------------------------------ layout
     @property
@@ -119,7 +130,8 @@ class BeltDynamics:
 
     @property
     def n_states(self) -> int:
-        return 3 * self.n_nodes + 2 + 2 * self.n_pouch
+        return (3 * self.n_nodes + 2 + 2 * self.n_pouch + len(self.control.speed)
+                + len(self.control.lagged))
 
     @property
     def n_params(self) -> int:
@@ -127,16 +139,46 @@ class BeltDynamics:
 
     def slices(self) -> dict[str, slice]:
         n, k = self.n_nodes, self.n_pouch
+        z0 = 3 * n + 2 + 2 * k
+        nz, nphi = len(self.control.speed), len(self.control.lagged)
         return {"x": slice(0, n), "v": slice(n, 2 * n), "F": slice(2 * n, 3 * n),
                 "xc": slice(3 * n, 3 * n + 1), "vc": slice(3 * n + 1, 3 * n + 2),
                 "xs": slice(3 * n + 2, 3 * n + 2 + k),
-                "vs": slice(3 * n + 2 + k, 3 * n + 2 + 2 * k)}
+                "vs": slice(3 * n + 2 + k, z0),
+                "z": slice(z0, z0 + nz), "phi": slice(z0 + nz, z0 + nz + nphi)}
 
     def initial_state(self) -> np.ndarray:
-        """Rest: no displacement, no speed, element forces at their rest tensions."""
+        """Rest: no displacement, no speed, element forces at their rest tensions, and
+        each controller's state such that it applies the force with which its drive holds
+        the belt at rest (a drive takes its brake's load before the brake lifts)."""
+        y = np.zeros(self.n_states)
+        sl = self.slices()
+        y[sl["F"]] = self.strip_rest_force_N()
+        c = self.control
+        if c.speed or c.lagged:
+            hold = self.rest_drive_forces_N()
+            for j, k in enumerate(c.speed):
+                lim = c.limit_N[k]
+                demand = hold[k] if not np.isfinite(lim) else dc.smooth_limit_inverse_N(
+                    hold[k], lim)
+                y[sl["z"].start + j] = (demand * (1.0 + c.kp_N_s_per_m[j] * c.droop_m_s_per_N[j])
+                                        / c.ki_N_per_m[j])
+            for q, j in enumerate(c.lagged):
+                master = c.slave_master[j]
+                y[sl["phi"].start + q] = hold[master] / c.rated_N[master]
+        return y
+
+    def rest_drive_forces_N(self) -> np.ndarray:
+        """Force of each drive (running order) that balances its node at rest, N."""
+        import casadi as ca
+
         y = np.zeros(self.n_states)
         y[self.slices()["F"]] = self.strip_rest_force_N()
-        return y
+        _st, _total, net, _pouch = self._forces(ca.DM(y), ca)
+        net = np.array(net).ravel()
+        zero = [0.0] * self.n_drives
+        return np.array([float(self._held_traction_N(k, net, zero, np.zeros(self.n_nodes)))
+                         for k in range(self.n_drives)])
 
     def strip_rest_force_N(self) -> np.ndarray:
         """Rest value of each element-force state (the driven strip's share beside a pouch
@@ -294,8 +336,9 @@ class BeltDynamics:
             dvs.append((f_out - f_in + f_s - self.pouch_G12_N[j] - drag_s) / self.pouch_M12_kg[j])
             dv[i] = (net[i] - self.pouch_G11_N[j]) / self.pouch_M11_kg[j]
 
+        motor, dz, dphi = self._motors(st, v_ref, powered)
         for k, i in enumerate(self.drive_nodes):
-            force = self.free_drive_force_N(k, v_ref[k], v[i], powered)
+            force = self.free_drive_force_N(k, motor[k], v[i], powered)
             free = dv[i] + force / self._drive_node_mass(k)
             dv[i] = (powered * a_ref[k] + (1 - powered) * free if self.velocity_controlled[k]
                      else free)
@@ -317,7 +360,7 @@ class BeltDynamics:
                                                    - m.fmax(self.travel_min_m - xc, 0.0))
             dvc = (self.takeup_load_N - total[(tn - 1) % n] - total[tn] + stop
                    - self.takeup_damping_N_s_per_m * vc) / self.takeup_mass_kg
-        return lib.vertcat(v, dv, dF, vc, dvc, vs, *dvs)
+        return lib.vertcat(v, dv, dF, vc, dvc, vs, *dvs, *dz, *dphi)
 
     def _drive_node_mass(self, k):
         i = self.drive_nodes[k]
@@ -325,18 +368,65 @@ class BeltDynamics:
             return float(self.pouch_M11_kg[self.pouch_drives.index(k)])
         return float(self.mass_kg[i])
 
-    def free_drive_force_N(self, k, v_ref, v, powered):
-        """Force of drive k on its node when the node is free (N): the saturating speed
-        controller of a torque-controlled drive while powered (``v_ref`` its reference,
-        ``v`` the node's speed, m/s); after a power failure the holding brake (a smooth
-        Coulomb force) and the anti-rollback (a one-way viscous stop)."""
-        Fr = self.rated_traction_N[k]
-        motor = 0.0
-        if not self.velocity_controlled[k]:
-            motor = Fr * m.tanh(self.speed_gain_N_s_per_m[k] * (v_ref - v) / Fr)
+    def _motors(self, st, v_ref, powered):
+        """The motor force of every drive (N, a list in running order; 0 for the
+        velocity-held, whose traction is the node balance) and the rates of the
+        controller states ``z`` (m/s) and ``phi`` (1/s), lists.
+
+        A torque-controlled drive: F = F_rated tanh(k (v_ref - v) / F_rated). A speed
+        loop: its PI demand with droop (:func:`~seqopt.physics.drive_control.pi_demand_N`)
+        through its smooth torque limit, the integrator with back-calculation. A slave:
+        its master's force per unit of the master's rating, lagged where it has a delay,
+        times its gain, through its own limit. Without power the integrators hold and
+        the lags fall to zero with the master's force.
+        """
+        c = self.control
+        v, z, phi = st["v"], st["z"], st["phi"]
+        motor = [0.0] * self.n_drives
+        for k, i in enumerate(self.drive_nodes):
+            if not self.velocity_controlled[k] and not c.controls(k):
+                Fr = self.rated_traction_N[k]
+                motor[k] = Fr * m.tanh(self.speed_gain_N_s_per_m[k] * (v_ref[k] - v[i]) / Fr)
+        dz = []
+        for j, k in enumerate(c.speed):
+            e = v_ref[k] - v[self.drive_nodes[k]]
+            droop, ki = c.droop_m_s_per_N[j], c.ki_N_per_m[j]
+            demand = dc.pi_demand_N(e, z[j], c.kp_N_s_per_m[j], ki, droop)
+            motor[k] = limited_N(demand, c.limit_N[k])
+            dz.append(powered * dc.pi_integral_rate_m_s(e, demand, motor[k], droop, ki,
+                                                        c.tracking_time_s[j]))
+        dphi = []
+        lag_state = {j: q for q, j in enumerate(c.lagged)}
+        for j, k in enumerate(c.slaves):
+            master = c.slave_master[j]
+            per_unit = motor[master] / c.rated_N[master]
+            if j in lag_state:
+                q = lag_state[j]
+                dphi.append(dc.first_order_lag_rate(phi[q], powered * per_unit,
+                                                    c.slave_delay_s[j]))
+                per_unit = phi[q]
+            motor[k] = limited_N(c.slave_gain[j] * c.rated_N[master] * per_unit, c.limit_N[k])
+        return motor, dz, dphi
+
+    def free_drive_force_N(self, k, motor, v, powered):
+        """Force of drive k on its node when the node is free (N): its motor's force
+        (:meth:`_motors`) while powered (``v`` the node's speed, m/s); after a power
+        failure the holding brake (a smooth Coulomb force); and the anti-rollback (a
+        one-way viscous stop)."""
         brake = -self.brake_force_N[k] * m.tanh(v / 0.01)
         rollback = -self.anti_rollback_N_s_per_m * m.fmin(v, 0.0)
         return powered * motor + (1 - powered) * brake + rollback
+
+    def _held_traction_N(self, k, net, a_ref, v):
+        """The traction that holds drive k's node on its profile: its mass times the
+        reference acceleration less the belt's net force, plus gravity and drag
+        (section 4.2.6), N."""
+        i = self.drive_nodes[k]
+        if k in self.pouch_drives:
+            j = self.pouch_drives.index(k)
+            return self.pouch_M11_kg[j] * a_ref[k] - net[i] + self.pouch_G11_N[j]
+        return (self.mass_kg[i] * a_ref[k] - net[i] + self.gravity_N[i]
+                + self.drag_N(v[i], self.drag_other_N[i], self.drag_irr_N[i]))
 
     def outputs(self, t, y, p, lib):
         """Element tensions (N), drive tractions (N), drive reference speeds (m/s), take-up
@@ -349,19 +439,15 @@ class BeltDynamics:
         :meth:`rhs_given_reference`)."""
         st, total, net, _pouch = self._forces(y, lib)
         v = st["v"]
-        pouch_node = {self.drive_nodes[k]: j for j, k in enumerate(self.pouch_drives)}
+        motor, _dz, _dphi = self._motors(st, v_ref, powered)
         tractions = []
         for k, i in enumerate(self.drive_nodes):
-            # the force that holds the node on its profile (section 4.2.6)
-            if i in pouch_node:
-                j = pouch_node[i]
-                held = self.pouch_M11_kg[j] * a_ref[k] - net[i] + self.pouch_G11_N[j]
+            free = self.free_drive_force_N(k, motor[k], v[i], powered)
+            if self.velocity_controlled[k]:
+                held = self._held_traction_N(k, net, a_ref, v)
+                tractions.append(powered * held + (1 - powered) * free)
             else:
-                held = (self.mass_kg[i] * a_ref[k] - net[i] + self.gravity_N[i]
-                        + self.drag_N(v[i], self.drag_other_N[i], self.drag_irr_N[i]))
-            free = self.free_drive_force_N(k, v_ref[k], v[i], powered)
-            tractions.append(powered * held + (1 - powered) * free
-                             if self.velocity_controlled[k] else free)
+                tractions.append(free)
         return total, lib.vertcat(*tractions), lib.vertcat(*v_ref), st["xc"]
 
     # ------------------------------------------------------------------ CasADi functions
@@ -448,6 +534,8 @@ def build_dynamics(mesh: Mesh, shapes: tuple[str, ...] | None = None,
         rated.append(r)
     rated = np.array(rated)
     gain = np.array([d.speed_gain_N_s_per_m or 10.0 * r for d, r in zip(order, rated)])
+    plan = control_plan(model, order, loop_mass_kg=lambda: loop_moving_mass_kg(
+        model, build_mesh(model, "full", n)))
 
     tk = model.takeup
     R = 0.5 * tk.pulley_diameter_m
@@ -474,6 +562,7 @@ def build_dynamics(mesh: Mesh, shapes: tuple[str, ...] | None = None,
         ramp_speed_m_s=model.drag_ramp.speed_m_s, ramp_exponent=model.drag_ramp.exponent,
         # the thesis holds inclined belts with an anti-rollback (section 5.3.1)
         anti_rollback_N_s_per_m=(1.0e3 * float(mass.sum()) if anti_rollback else 0.0),
+        control=plan,
     )
     if model.kind == "pouch":
         dyn.update(_pouch_stations(mesh, order, rest, K0, K1, C1))

@@ -3,7 +3,11 @@
 The state at rest is the gravity-only tension profile, continuous from the take-up round
 the loop; the drive just upstream of the take-up (the last in running order) holds the
 loop's net gravity imbalance, as an anti-rollback or brake would. This choice is ours:
-the thesis does not say how its pre-start tensions were found. The dynamic model starts
+the thesis does not say how its pre-start tensions were found. Where every drive is a
+speed-controlled drive or a slave, the drives share the imbalance by their load sharing
+(droop lines or ratios, :func:`seqopt.model.control.shared_forces_N`), as they held the
+belt when it came to rest and the brakes set; where only some are, the last drive in
+running order that is velocity-held or torque-controlled holds it. The dynamic model starts
 from this state (:mod:`seqopt.model.dynamics`) and statics refers each closed section's
 belt length to it (:mod:`seqopt.statics`). A belt cannot push, so a rest state with
 negative tension is refused before a simulation or an optimisation
@@ -14,7 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from seqopt.errors import InputError
+from seqopt.errors import ComputationError, InputError
+from seqopt.model.control import CONTROLLED, control_plan, shared_forces_N
 from seqopt.model.mesh import Mesh, element_place, lump_to_nodes
 from seqopt.physics.gravity import gravity_force_N
 
@@ -59,9 +64,35 @@ def negative_rest_tension_error(mesh: Mesh, rest_N: np.ndarray) -> InputError | 
         f"move the take-up or the holding drive")
 
 
+def holding_forces_N(mesh: Mesh) -> np.ndarray | None:
+    """Each drive's force holding the belt at rest (running order, N), where every drive
+    is speed-controlled or a slave and they share the loop's gravity imbalance by their
+    load sharing; None where one drive holds it all (see the module docstring)."""
+    model = mesh.model
+    order = [mesh.drive(name) for name in mesh.drive_names]
+    plan = control_plan(model, order)
+    if not plan.all_controlled:
+        return None
+    try:
+        return shared_forces_N(plan, float(node_gravity_N(mesh).sum()),
+                               f"the belt's pull at rest in loading '{mesh.loading}'")
+    except ComputationError as exc:
+        raise InputError("", "drives", str(exc)) from None
+
+
+def holding_drive(mesh: Mesh) -> int:
+    """Index (running order) of the drive that holds the whole imbalance at rest, where
+    one does: the last that is neither speed-controlled nor a slave."""
+    free = [k for k, name in enumerate(mesh.drive_names)
+            if mesh.drive(name).control not in CONTROLLED]
+    return free[-1] if free else len(mesh.drive_names) - 1
+
+
 def rest_tensions_N(mesh: Mesh, refuse_negative: bool = True) -> np.ndarray:
     """Element tensions at rest: gravity only, continuous from the take-up both ways round
-    the loop to the last drive in running order, which holds the imbalance (N).
+    the loop to the drive that holds the imbalance (:func:`holding_drive`), or, where the
+    controlled drives share it (:func:`holding_forces_N`), from the take-up round the
+    loop in the direction of travel, less each drive's holding force (N).
 
     Parameters
     ----------
@@ -80,18 +111,27 @@ def rest_tensions_N(mesh: Mesh, refuse_negative: bool = True) -> np.ndarray:
     """
     n = mesh.n_elements
     t = mesh.takeup_node
-    hold = mesh.drive_nodes[-1]
     g = node_gravity_N(mesh)
     T = np.empty(n)
     T[t] = mesh.model.takeup.span_tension_at_rest_N
-    j = (t + 1) % n
-    while j != hold:  # downstream of the take-up
-        T[j] = T[j - 1] + g[j]
-        j = (j + 1) % n
-    j = t
-    while j != hold:  # upstream of the take-up
-        T[(j - 1) % n] = T[j] - g[j]
-        j = (j - 1) % n
+    shared = holding_forces_N(mesh)
+    if shared is not None:
+        held = np.zeros(n)
+        held[list(mesh.drive_nodes)] = shared
+        j = (t + 1) % n
+        while j != t:  # round the loop; the forces sum to the imbalance, so it closes
+            T[j] = T[j - 1] + g[j] - held[j]
+            j = (j + 1) % n
+    else:
+        hold = mesh.drive_nodes[holding_drive(mesh)]
+        j = (t + 1) % n
+        while j != hold:  # downstream of the take-up
+            T[j] = T[j - 1] + g[j]
+            j = (j + 1) % n
+        j = t
+        while j != hold:  # upstream of the take-up
+            T[(j - 1) % n] = T[j] - g[j]
+            j = (j - 1) % n
     if refuse_negative:
         err = negative_rest_tension_error(mesh, T)
         if err is not None:

@@ -172,6 +172,14 @@ def smooth_limit_N(force_N, limit_N, sharpness: int = 8):
     return force_N / (1.0 + (force_N / limit_N) ** sharpness) ** (1.0 / sharpness)
 
 
+def smooth_limit_inverse_N(applied_N: float, limit_N: float, sharpness: int = 8) -> float:
+    """The force whose smooth limit (:func:`smooth_limit_N`) is ``applied_N``, N:
+    F / (1 - (F_applied / L)^p)^(1/p), for |F_applied| < L."""
+    if abs(applied_N) >= limit_N:
+        raise ValueError(f"{applied_N} N is beyond the limit {limit_N} N")
+    return applied_N / (1.0 - (applied_N / limit_N) ** sharpness) ** (1.0 / sharpness)
+
+
 def pi_demand_N(speed_error_m_s, integral_m, kp_N_s_per_m, ki_N_per_m, droop_m_s_per_N):
     """Force the PI speed controller asks for before its limit, with droop, N. RHS-safe.
 

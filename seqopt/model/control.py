@@ -1,0 +1,190 @@
+"""The drives' speed controllers and load sharing, from the model file.
+
+Joins the drive tables of the model file (``control = "speed"`` with ``[speed_control]``,
+``control = "slave"`` with ``[slave]``, :class:`seqopt.schema.model.SpeedControl`) to the
+controller's pure functions (:mod:`seqopt.physics.drive_control`): the gains of every PI
+speed loop, its droop slope and torque limit, and which master each slave follows with
+which gain. :class:`seqopt.model.dynamics.BeltDynamics` carries the plan's states (one
+integrator per speed loop, one lag per delayed slave) in the one right-hand side.
+
+How controlled drives share a steady load (:func:`shared_forces_N`), the rule the rest
+state (:mod:`seqopt.model.rest`) and the statics (:mod:`seqopt.statics`) use:
+
+* droop drives: the belt runs at one speed, ``Delta v`` below the reference, and each
+  droop drive asks for ``Delta v / delta_k`` (its droop line); its slaves follow it;
+* where some speed loops are isochronous (no droop), they hold the reference speed, so
+  the droop drives ask for nothing; at rest nothing else decides how the isochronous
+  loops split a load, so they are taken to share it in proportion to their ratings (in
+  running, :mod:`seqopt.statics` splits it by the belt lengths between them instead, as
+  for velocity-held drives).
+
+Each applied force is the demand through the drive's smooth torque limit, and a slave's
+the master's applied force times its gain through its own, as in the dynamics, so a
+steady state of the dynamics has exactly these forces.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from seqopt.errors import ComputationError
+from seqopt.physics import drive_control as dc
+from seqopt.physics._math import brentq
+
+CONTROLLED = ("speed", "slave")
+"""Controls whose force the controller sets (the others: ``velocity``, ``torque``)."""
+
+
+@dataclass(frozen=True)
+class ControlPlan:
+    """Speed loops and slaves of one model, drives indexed in running order.
+
+    Per speed loop (``speed``, running order): gains ``kp_N_s_per_m``, ``ki_N_per_m``,
+    droop slope ``droop_m_s_per_N`` ((m/s) per N), anti-windup ``tracking_time_s``. Per
+    slave: its master's index, its gain ``r F_rated,s / F_rated,m`` and lag time constant
+    (0: none). ``limit_N`` is every drive's torque limit at the belt line (inf for the
+    drives the plan does not control).
+    """
+
+    speed: tuple[int, ...] = ()
+    kp_N_s_per_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    ki_N_per_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    droop_m_s_per_N: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    tracking_time_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    slaves: tuple[int, ...] = ()
+    slave_master: tuple[int, ...] = ()
+    slave_gain: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    slave_delay_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    limit_N: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    rated_N: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def lagged(self) -> tuple[int, ...]:
+        """Positions in :attr:`slaves` of the slaves with a lag (each has a state)."""
+        return tuple(j for j, tau in enumerate(self.slave_delay_s) if tau > 0)
+
+    def controls(self, k: int) -> bool:
+        """Whether drive k's force is this plan's (a speed loop or a slave)."""
+        return k in self.speed or k in self.slaves
+
+    @property
+    def all_controlled(self) -> bool:
+        """Whether every drive is a speed loop or a slave."""
+        return len(self.speed) + len(self.slaves) == len(self.limit_N) > 0
+
+    def slaves_of(self, k: int) -> list[int]:
+        """Positions in :attr:`slaves` of the slaves of drive k."""
+        return [j for j, mk in enumerate(self.slave_master) if mk == k]
+
+
+def loop_moving_mass_kg(model, mesh_full) -> float:
+    """Moving mass of the whole loop at the design load, at the belt line, kg: belt, load
+    and idlers (``mesh_full``, the loop meshed for loading ``full``), the terminal pulleys
+    and the drives (eq 4.59)."""
+    belt = float(np.sum(mesh_full.moving_kg_per_m) * mesh_full.element_length_m)
+    pulleys = sum(p.inertia_kg_m2 / (0.5 * p.diameter_m) ** 2 for p in (model.head, model.tail))
+    return belt + pulleys + sum(d.reduced_mass_at_belt_kg for d in model.drives)
+
+
+def control_plan(model, order, loop_mass_kg=None) -> ControlPlan:
+    """The control plan of the drives ``order`` (running order) of ``model``.
+
+    ``loop_mass_kg`` (a number, or a callable giving it) is the loop's moving mass that
+    the bandwidth of a speed loop without ``tuning_mass_kg`` is tuned for, shared by
+    rating: ``M_k = M_loop F_rated,k / sum_j F_rated,j``; it is asked for only then. Left
+    None, such a loop's gains are NaN: the load sharing (:func:`shared_forces_N`) needs
+    none.
+    """
+    names = [d.name for d in order]
+    rated = np.array([d.rated_traction_at_belt_N or np.inf for d in order])
+    finite = rated[np.isfinite(rated)]
+    limit = np.full(len(order), np.inf)
+    speed, kp, ki, droop, tt = [], [], [], [], []
+    slaves, masters, gains, delays = [], [], [], []
+    for k, d in enumerate(order):
+        if d.control == "speed":
+            sc = d.speed_control
+            if sc.bandwidth_rad_s is not None:
+                mass = sc.tuning_mass_kg
+                if mass is None and loop_mass_kg is None:
+                    mass = np.nan
+                elif mass is None:
+                    total = loop_mass_kg() if callable(loop_mass_kg) else loop_mass_kg
+                    mass = total * rated[k] / finite.sum()
+                p, i = dc.pi_gains(sc.bandwidth_rad_s, sc.damping_ratio, mass)
+            else:
+                p, i = sc.proportional_gain_N_s_per_m, sc.integral_gain_N_per_m
+            speed.append(k)
+            kp.append(p)
+            ki.append(i)
+            droop.append(dc.droop_slope_m_s_per_N(sc.droop_percent, model.running_speed_m_s,
+                                                  rated[k]))
+            tt.append(sc.tracking_time_s or dc.default_tracking_time_s(p, i))
+            limit[k] = sc.torque_limit_fraction * rated[k]
+        elif d.control == "slave":
+            m = names.index(d.slave.master)
+            slaves.append(k)
+            masters.append(m)
+            gains.append(dc.slave_demand_N(1.0, rated[m], rated[k], d.slave.ratio))
+            delays.append(d.slave.delay_s)
+            limit[k] = d.slave.torque_limit_fraction * rated[k]
+    return ControlPlan(speed=tuple(speed), kp_N_s_per_m=np.array(kp), ki_N_per_m=np.array(ki),
+                       droop_m_s_per_N=np.array(droop), tracking_time_s=np.array(tt),
+                       slaves=tuple(slaves), slave_master=tuple(masters),
+                       slave_gain=np.array(gains), slave_delay_s=np.array(delays),
+                       limit_N=limit, rated_N=rated)
+
+
+def limited_N(force_N, limit_N):
+    """The force through the drive's smooth torque limit (inf: no limit), N."""
+    return force_N if not np.isfinite(limit_N) else dc.smooth_limit_N(force_N, limit_N)
+
+
+def group_forces_N(plan: ControlPlan, k: int, demand_N: float) -> dict[int, float]:
+    """Applied force of speed loop k asking for ``demand_N`` and of each of its slaves,
+    drive index -> N (steady: a slave's lag has caught up)."""
+    applied = float(limited_N(demand_N, plan.limit_N[k]))
+    out = {k: applied}
+    for j in plan.slaves_of(k):
+        s = plan.slaves[j]
+        out[s] = float(limited_N(plan.slave_gain[j] * applied, plan.limit_N[s]))
+    return out
+
+
+def shared_forces_N(plan: ControlPlan, total_N: float, what: str) -> np.ndarray:
+    """Each drive's steady force when the plan's drives share ``total_N`` (N), by the
+    rule of the module docstring; only for a plan that controls every drive.
+
+    ``what`` names the load in the error raised when the torque limits cannot carry it.
+    """
+    iso = [k for j, k in enumerate(plan.speed) if plan.droop_m_s_per_N[j] == 0.0]
+    if iso:  # the isochronous loops hold the speed, in proportion to their ratings
+        slope = {k: (plan.rated_N[k] if k in iso else 0.0) for k in plan.speed}
+    else:  # the droop lines at one speed offset
+        slope = {k: 1.0 / plan.droop_m_s_per_N[j] for j, k in enumerate(plan.speed)}
+
+    def forces(lam):
+        out = np.zeros(len(plan.limit_N))
+        for k in plan.speed:
+            for drive, f in group_forces_N(plan, k, lam * slope[k]).items():
+                out[drive] = f
+        return out
+
+    if total_N == 0.0:
+        return forces(0.0)
+    most = float(np.sum([plan.limit_N[k] for k in plan.speed if slope[k] > 0]
+                        + [plan.limit_N[s] for j, s in enumerate(plan.slaves)
+                           if slope[plan.slave_master[j]] > 0]))
+    if abs(total_N) >= most:
+        raise ComputationError(
+            f"{what} of {total_N / 1e3:.1f} kN is more than the sharing drives' torque limits "
+            f"({most / 1e3:.1f} kN together) can carry")
+    hi = 1.0
+    while abs(forces(hi).sum()) < abs(total_N):
+        hi *= 2.0
+    sign = np.sign(total_N)
+    lam = brentq(lambda x: forces(sign * x).sum() - total_N, 0.0, hi, xtol=1e-12 * hi,
+                 rtol=1e-14)
+    return forces(sign * lam)
