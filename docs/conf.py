@@ -41,5 +41,6 @@ numpydoc_validation_checks = set()
 numpydoc_xref_param_type = False
 
 html_theme = "alabaster"
+html_theme_options = {"page_width": "1200px"}  # room for the six-column references
 html_title = f"seqopt {release}"
 html_static_path = []

@@ -129,7 +129,7 @@ def test_meanings_have_one_home_and_none_is_stale():
     for root, as_json in ROOTS.values():
         for sec in reference.sections(root, as_json):
             for name, field in sec.schema.model_fields.items():
-                if not field.description:
+                if not reference.description_of(field):
                     keys.add(f"{sec.schema.__name__}.{name}")
     assert set(reference.MEANINGS) == keys
 

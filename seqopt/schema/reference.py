@@ -13,9 +13,10 @@ field, what the schema itself says:
 * the default (``required`` when there is none, ``unset`` when it is ``None``);
 * the bounds, from the ``Field`` constraints (``gt``, ``ge``, ``lt``, ``le``, lengths,
   patterns), of the value itself, of an optional value, and of each item of a list;
-* the meaning: the field's ``description`` when the schema gives one, else its entry in
-  :data:`MEANINGS`. Each table's prose (the rules between fields: "give exactly one
-  of ...") is its class docstring, shown above the table.
+* the meaning: the field's ``description`` when the schema gives one
+  (:func:`description_of`), else its entry in :data:`MEANINGS`. Each table's prose (the
+  rules between fields: "give exactly one of ...") is its class docstring, shown above
+  the table.
 
 :func:`markdown` renders the sections as MyST Markdown (one heading, docstring and table
 per class), which the documentation's ``seqopt-schema`` directive embeds, so the pages
@@ -554,10 +555,26 @@ def default_text(field: FieldInfo) -> str:
     return f"`{_literal(value)}`"
 
 
+def description_of(field: FieldInfo) -> str | None:
+    """The field's ``description``: its own, or that of the ``Field`` inside an optional
+    value's ``Annotated`` (``Annotated[float, Field(description=...)] | None``)."""
+    if field.description:
+        return field.description
+    annotation, _ = _strip_optional(field.annotation)
+    while typing.get_origin(annotation) is typing.Annotated:
+        base, *meta = typing.get_args(annotation)
+        for m in meta:
+            if isinstance(m, FieldInfo) and m.description:
+                return m.description
+        annotation = base
+    return None
+
+
 def meaning_of(schema: type[BaseModel], name: str) -> str:
-    """The field's ``description`` in the schema, else :data:`MEANINGS`; a field with both
-    or neither is a ``KeyError`` (each meaning has one home)."""
-    description = schema.model_fields[name].description
+    """The field's description in the schema (:func:`description_of`), else
+    :data:`MEANINGS`; a field with both or neither is a ``KeyError`` (each meaning has one
+    home)."""
+    description = description_of(schema.model_fields[name])
     key = f"{schema.__name__}.{name}"
     if description and key in MEANINGS:
         raise KeyError(f"{key}: described in the schema and in MEANINGS")
