@@ -15,7 +15,9 @@ Every verb is also an attribute of the package (``seqopt.static``, ``seqopt.comp
     seqopt.export_tables(best.schedule, dt_s=0.05).save("start.st")  # for the PLC
 
 Inputs are checked as the files are: a bad value raises
-:class:`~seqopt.errors.InputError`, one line naming the field and the reason. Every result
+:class:`~seqopt.errors.InputError` (``seqopt.InputError``), one line naming the field and
+the reason; a computation that cannot give a trustworthy result raises
+:class:`~seqopt.errors.ComputationError`. Both are :class:`~seqopt.errors.SeqoptError`. Every result
 carries its figures as attributes in SI units (names end in the unit: ``_N``, ``_m``,
 ``_s``), ``to_dict()`` and ``to_json()`` (the JSON the command line writes), and plotting
 methods that return matplotlib figures (:mod:`seqopt.report.figures`).
@@ -36,8 +38,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import threadpoolctl
 
-from seqopt.errors import InputError
+from seqopt.errors import ComputationError, InputError, SeqoptError
 from seqopt.export import FORMATS, SampledSchedule, render, sample_schedule
 from seqopt.export.json_tables import to_json as tables_document
 from seqopt.export.st import tables_crc32
@@ -72,7 +75,7 @@ __all__ = [
     "Statics", "Delays", "StartSchedule", "Simulation", "StrategyComparison", "Optimisation",
     "PlcTables", "PushResult", "objective_weights", "solver_options", "check_delays",
     "check_event_time", "check_parameter", "limit_blas_threads", "STRATEGIES", "EVENTS",
-    "FORMATS",
+    "FORMATS", "SeqoptError", "InputError", "ComputationError",
 ]
 
 PARAMETER_FIELDS = {
@@ -1118,17 +1121,30 @@ def compare(problem, strategies: Sequence[str] | None = None, schedules=(),
 _CASADI_OPENBLAS = "libcasadi-tp-openblas"  # the OpenBLAS CasADi's IPOPT and MUMPS use
 
 
-def _casadi_blas_controller():
-    """threadpoolctl's OpenBLAS controller, registered for CasADi's own OpenBLAS (whose
-    file name threadpoolctl does not know) once per process."""
-    import threadpoolctl
+_blas_state = {"registered": False, "ipopt_loaded": False}  # once per process
 
-    if getattr(_casadi_blas_controller, "registered", False):
+
+def _casadi_blas_controller() -> None:
+    """threadpoolctl's OpenBLAS controller, registered for CasADi's own OpenBLAS (whose
+    file name threadpoolctl does not know), once per process."""
+    if not _blas_state["registered"]:
+        cls = type("CasadiOpenBLASController", (threadpoolctl.OpenBLASController,),
+                   {"filename_prefixes": (_CASADI_OPENBLAS,)})
+        threadpoolctl.register(cls)
+        _blas_state["registered"] = True
+
+
+def _load_ipopt() -> None:
+    """Load CasADi's IPOPT plugin, and with it its OpenBLAS, unless it is loaded (CasADi
+    warns when a plugin is loaded twice)."""
+    if _blas_state["ipopt_loaded"]:
         return
-    cls = type("CasadiOpenBLASController", (threadpoolctl.OpenBLASController,),
-               {"filename_prefixes": (_CASADI_OPENBLAS,)})
-    threadpoolctl.register(cls)
-    _casadi_blas_controller.registered = True
+    import casadi  # heavy: only a solve needs it here
+
+    loaded = any(i["prefix"] == _CASADI_OPENBLAS for i in threadpoolctl.threadpool_info())
+    if not loaded:
+        casadi.load_nlpsol("ipopt")
+    _blas_state["ipopt_loaded"] = True
 
 
 @contextmanager
@@ -1152,12 +1168,9 @@ def limit_blas_threads(threads: int | None = 1):
     if threads is None:
         yield
         return
-    import casadi
-    from threadpoolctl import threadpool_limits
-
     _casadi_blas_controller()
-    casadi.load_nlpsol("ipopt")
-    with threadpool_limits(limits=int(threads), user_api="blas"):
+    _load_ipopt()
+    with threadpoolctl.threadpool_limits(limits=int(threads), user_api="blas"):
         yield
 
 
