@@ -16,6 +16,17 @@ fixes each section's tension up to one constant:
   constant is the one whose total elongation, carcass strain T/(E A) less the sag
   strain (q a)^2 / (24 T^2) of eq 4.9, equals that at rest.
 
+Drives that hold the reference speed close sections this way: velocity-held and
+torque-controlled drives, and speed-controlled drives without droop (isochronous: their
+integral action holds them on the reference position, up to a lag F / K_i neglected
+here). The others' tractions are set by the load sharing, as their controllers set them
+(:mod:`seqopt.model.control`): where no drive holds the speed, the droop lines share the
+whole running resistance (the belt runs Delta v below the reference); where some do, the
+droop drives ask for nothing (the belt runs at the reference speed); a slave takes its
+ratio of its master's traction (found with the sections' tensions where the master
+closes sections). A section between speed-holding drives then has these drives'
+tractions inside it, and with none the whole loop is one section from the take-up.
+
 The state at rest is the gravity-only tension profile of :mod:`seqopt.model.rest`. A belt
 cannot push: a rest state with negative tension, which a simulation or an optimisation
 refuses (:func:`seqopt.model.rest.rest_tensions_N`), statics reports instead, with a
@@ -29,10 +40,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from seqopt.errors import ComputationError
-from seqopt.model.contact import drive_slip_fraction, drive_traction_limit_N
+from seqopt.model.contact import (drive_grip_limit_N, drive_slip_fraction,
+                                  drive_traction_limit_N)
+from seqopt.model.control import control_plan, shared_forces_N, slave_forces_N
 from seqopt.model.drag import total_running_drag_N_per_m
-from seqopt.model.mesh import (Mesh, build_mesh, element_place, lump_to_nodes, section_elements,
-                               sections)
+from seqopt.model.mesh import Mesh, build_mesh, element_place, lump_to_nodes, section_elements
 from seqopt.model.rest import node_gravity_N, rest_tensions_N
 from seqopt.physics import belt as belt_physics
 from seqopt.physics._math import brentq
@@ -40,6 +52,15 @@ from seqopt.physics._math import brentq
 
 @dataclass(frozen=True)
 class DriveDemand:
+    """One drive's steady running traction and its limits (N).
+
+    ``share`` is its fraction of all the drives' traction (None where they sum to less
+    than 1 N); ``rated_N`` its rating (None: unrated), ``grip_limit_N`` what its contact
+    transmits (Euler-Eytelwein on the slack side, eq 4.89, or the wheels' mu F, eq 3.24),
+    ``limit_N`` the lower of the two; ``rest_holding_N`` the force with which it holds
+    the belt at rest.
+    """
+
     name: str
     node: int
     position_m: float
@@ -49,6 +70,11 @@ class DriveDemand:
     slip_fraction: float | None
     tight_side_tension_N: float
     slack_side_tension_N: float
+    control: str = "velocity"
+    share: float | None = None
+    rated_N: float | None = None
+    grip_limit_N: float = float("inf")
+    rest_holding_N: float = 0.0
 
     @property
     def utilisation(self) -> float:
@@ -60,6 +86,16 @@ class DriveDemand:
     def ok(self) -> bool:
         """Whether the drive can transmit its demand: ``|traction| <= limit``."""
         return abs(self.traction_N) <= self.limit_N
+
+    @property
+    def rating_utilisation(self) -> float | None:
+        """``|traction| / rating`` (dimensionless), None for an unrated drive."""
+        return None if self.rated_N is None else abs(self.traction_N) / self.rated_N
+
+    @property
+    def grip_utilisation(self) -> float:
+        """``|traction| / grip limit`` (dimensionless): above 1 the contact slips."""
+        return abs(self.traction_N) / self.grip_limit_N if self.grip_limit_N > 0 else float("inf")
 
 
 @dataclass(frozen=True)
@@ -148,19 +184,33 @@ def _profile(first: int, count: int, n: int, node_force: np.ndarray) -> np.ndarr
     return rise
 
 
-def steady_tensions(mesh: Mesh) -> StaticState:
-    """Steady running tensions of ``mesh`` (see module docstring)."""
+def _speed_holding(order, plan) -> list[int]:
+    """Drives (running order) that hold the reference speed in steady running:
+    velocity-held, torque-controlled and isochronous speed-controlled drives."""
+    droop = dict(zip(plan.speed, plan.droop_m_s_per_N))
+    return [k for k, d in enumerate(order)
+            if d.control in ("velocity", "torque") or (d.control == "speed" and droop[k] == 0.0)]
+
+
+def _section_tensions(mesh: Mesh, node_force: np.ndarray, held: list[int], rest: np.ndarray,
+                      EA: float) -> np.ndarray:
+    """Element tensions, section by section between the speed-holding drives ``held``
+    (running order; none: the whole loop from the take-up), for net node forces
+    ``node_force`` (gravity and drag less the tractions the sharing sets), N."""
     model = mesh.model
     n = mesh.n_elements
-    node_force = node_gravity_N(mesh) + node_drag_N(mesh)
-    rest = rest_tensions_N(mesh, refuse_negative=False)
-    EA = static_stiffness_N(model)
     troughed = model.kind == "troughed"
     weight_N_per_m = mesh.weight_N_per_m
-    T = np.empty(n)
     t_node = mesh.takeup_node
     fixed_force = model.takeup.kind in ("gravity", "winch_force")
-    for from_drive, to_drive, first, count in sections(mesh):
+    names, nodes = mesh.drive_names, mesh.drive_nodes
+    if held:
+        spans = [(names[a], names[b], nodes[a], (nodes[b] - nodes[a]) % n or n)
+                 for a, b in zip(held, held[1:] + held[:1])]
+    else:
+        spans = [("take-up", "take-up", t_node, n)]
+    T = np.empty(n)
+    for from_drive, to_drive, first, count in spans:
         elems = section_elements(first, count, n)
         rise_N = _profile(first, count, n, node_force)
         if fixed_force and t_node in elems:
@@ -184,12 +234,66 @@ def steady_tensions(mesh: Mesh) -> StaticState:
                 f"section {from_drive}->{to_drive}: no positive tension keeps its length; the "
                 f"drag between these drives exceeds what the belt can carry slack") from None
         T[elems] = offset_N + rise_N
+    return T
+
+
+def steady_tensions(mesh: Mesh) -> StaticState:
+    """Steady running tensions of ``mesh`` (see module docstring)."""
+    from scipy.optimize import root
+
+    model = mesh.model
+    n = mesh.n_elements
+    node_force = node_gravity_N(mesh) + node_drag_N(mesh)
+    rest = rest_tensions_N(mesh, refuse_negative=False)
+    EA = static_stiffness_N(model)
+    order = [mesh.drive(name) for name in mesh.drive_names]
+    nodes = list(mesh.drive_nodes)
+    plan = control_plan(model, order)
+    held = _speed_holding(order, plan)
+    shared = np.zeros(len(order))  # the tractions the load sharing sets
+    if not held:
+        shared = shared_forces_N(plan, float(node_force.sum()), "the running resistance")
+
+    def tensions(shared_N):
+        net = node_force.copy()
+        net[nodes] -= shared_N
+        return _section_tensions(mesh, net, held, rest, EA)
+
+    def traction(T, k):
+        node = nodes[k]
+        return T[(node - 1) % n] - T[node] + node_force[node]
+
+    # slaves of a speed-holding master: its traction comes from the sections' tensions
+    masters = [k for k in plan.speed if k in held and plan.slaves_of(k)]
+    if masters:
+        def with_masters(u):
+            out = shared.copy()
+            for k, f in zip(masters, u):
+                for drive, applied in slave_forces_N(plan, k, f).items():
+                    out[drive] = applied
+            return out
+
+        def residual(u):
+            T = tensions(with_masters(u))
+            return [(traction(T, k) - f) / plan.rated_N[k] for k, f in zip(masters, u)]
+
+        sol = root(residual, np.zeros(len(masters)), method="hybr", tol=1e-12)
+        if not sol.success:
+            raise ComputationError(f"statics: the masters' tractions with their slaves did "
+                                   f"not converge ({sol.message})")
+        shared = with_masters(sol.x)
+    T = tensions(shared)
+    g_rest = node_gravity_N(mesh)
+    tractions = [traction(T, k) for k in range(len(order))]
+    total = float(np.sum(tractions))
     drives = []
-    for name, node in zip(mesh.drive_names, mesh.drive_nodes):
+    for k, (name, node) in enumerate(zip(mesh.drive_names, nodes)):
         t_in, t_out = T[(node - 1) % n], T[node]
-        traction = t_in - t_out + node_force[node]
-        drives.append(_drive_demand(mesh, name, node, traction, t_in + node_force[node], t_out))
-    sag_limit = belt_physics.sag_limited_tension_N(weight_N_per_m, mesh.idler_spacing_m,
+        hold = rest[(node - 1) % n] - rest[node] + g_rest[node]
+        drives.append(_drive_demand(mesh, name, node, tractions[k], t_in + node_force[node],
+                                    t_out, share=tractions[k] / total if abs(total) >= 1.0
+                                    else None, rest_holding_N=hold))
+    sag_limit = belt_physics.sag_limited_tension_N(mesh.weight_N_per_m, mesh.idler_spacing_m,
                                                    model.sag_limit_fraction)
     return StaticState(mesh=mesh, element_tension_N=T, rest_tension_N=rest, drives=tuple(drives),
                        sag_limit_N=sag_limit)
@@ -249,16 +353,20 @@ def limit_verdicts(state: StaticState) -> tuple[LimitVerdict, ...]:
 
 
 def _drive_demand(mesh: Mesh, name: str, node: int, traction_N: float, tight_N: float,
-                  slack_N: float) -> DriveDemand:
+                  slack_N: float, share: float | None, rest_holding_N: float) -> DriveDemand:
     d = mesh.drive(name)
     # a braking (regenerating) drive has its slack side upstream: the lower tension
     slack_side_N = min(tight_N, slack_N)
     limit, kind = drive_traction_limit_N(d, slack_side_N)
+    grip, _ = drive_grip_limit_N(d, slack_side_N)
     slip = float(drive_slip_fraction(d, traction_N)) if d.kind == "point_contact" else None
     return DriveDemand(name=name, node=node, position_m=float(mesh.position_m[node]),
                        traction_N=float(traction_N), limit_N=float(limit), limit_kind=kind,
                        slip_fraction=slip, tight_side_tension_N=float(max(tight_N, slack_N)),
-                       slack_side_tension_N=float(slack_side_N))
+                       slack_side_tension_N=float(slack_side_N), control=d.control,
+                       share=None if share is None else float(share),
+                       rated_N=d.rated_traction_at_belt_N, grip_limit_N=float(grip),
+                       rest_holding_N=float(rest_holding_N))
 
 
 def static_state(model, loading: str = "empty", elements: int | None = None) -> StaticState:
@@ -295,7 +403,11 @@ def to_json(state: StaticState) -> dict:
                     "slip_fraction": d.slip_fraction,
                     "tight_side_tension_N": d.tight_side_tension_N,
                     "slack_side_tension_N": d.slack_side_tension_N,
-                    "ok": d.ok} for d in state.drives],
+                    "ok": d.ok, "control": d.control, "share": d.share,
+                    "rated_traction_N": d.rated_N,
+                    "rating_utilisation": d.rating_utilisation,
+                    "grip_limit_N": d.grip_limit_N, "grip_utilisation": d.grip_utilisation,
+                    "rest_holding_N": d.rest_holding_N} for d in state.drives],
         "takeup": {"node": mesh.takeup_node,
                    "span_tension_N": float(mesh.model.takeup.span_tension_at_rest_N)},
         "limits": [{"limit": v.limit, "subject": v.subject, "value_N": v.value_N,

@@ -34,15 +34,21 @@ def point_contact_limit_N(drive: Drive) -> float:
     return drive.point_contact.wheels * wheel_contact(drive).traction_limit_N
 
 
-def drive_traction_limit_N(drive: Drive, slack_side_tension_N: float) -> tuple[float, str]:
-    """(traction limit N, what sets it) for a drive at a given slack-side tension."""
+def drive_grip_limit_N(drive: Drive, slack_side_tension_N: float) -> tuple[float, str]:
+    """(grip limit N, what sets it) of a drive's contact at a given slack-side tension:
+    the wheels' mu F (eq 3.24) or Euler-Eytelwein (eq 4.89), without the rating."""
     if drive.kind == "point_contact":
-        limit, kind = point_contact_limit_N(drive), "mu F"
-    else:
-        p = drive.pulley
-        limit = tr.max_pulley_traction_N(max(slack_side_tension_N, 0.0), p.friction_coefficient,
-                                         math.radians(p.wrap_angle_deg))
-        kind = "Euler-Eyt."
+        return point_contact_limit_N(drive), "mu F"
+    p = drive.pulley
+    limit = tr.max_pulley_traction_N(max(slack_side_tension_N, 0.0), p.friction_coefficient,
+                                     math.radians(p.wrap_angle_deg))
+    return float(limit), "Euler-Eyt."
+
+
+def drive_traction_limit_N(drive: Drive, slack_side_tension_N: float) -> tuple[float, str]:
+    """(traction limit N, what sets it) for a drive at a given slack-side tension: its
+    grip (:func:`drive_grip_limit_N`), capped by its rating."""
+    limit, kind = drive_grip_limit_N(drive, slack_side_tension_N)
     rated = drive.rated_traction_at_belt_N
     if rated is not None and rated < limit:
         return rated, "rating"

@@ -142,15 +142,19 @@ def limited_N(force_N, limit_N):
     return force_N if not np.isfinite(limit_N) else dc.smooth_limit_N(force_N, limit_N)
 
 
+def slave_forces_N(plan: ControlPlan, k: int, master_N: float) -> dict[int, float]:
+    """Applied force of each slave of drive k when k applies ``master_N``, drive index ->
+    N (steady: a slave's lag has caught up)."""
+    return {plan.slaves[j]: float(limited_N(plan.slave_gain[j] * master_N,
+                                            plan.limit_N[plan.slaves[j]]))
+            for j in plan.slaves_of(k)}
+
+
 def group_forces_N(plan: ControlPlan, k: int, demand_N: float) -> dict[int, float]:
     """Applied force of speed loop k asking for ``demand_N`` and of each of its slaves,
-    drive index -> N (steady: a slave's lag has caught up)."""
+    drive index -> N."""
     applied = float(limited_N(demand_N, plan.limit_N[k]))
-    out = {k: applied}
-    for j in plan.slaves_of(k):
-        s = plan.slaves[j]
-        out[s] = float(limited_N(plan.slave_gain[j] * applied, plan.limit_N[s]))
-    return out
+    return {k: applied, **slave_forces_N(plan, k, applied)}
 
 
 def shared_forces_N(plan: ControlPlan, total_N: float, what: str) -> np.ndarray:
