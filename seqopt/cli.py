@@ -54,16 +54,18 @@ def _print_static(out: dict) -> None:
               f"{b['sag_limited_min_tension_N'] / 1e3:.2f} kN: "
               + ("[green]ok[/green]" if b["sag_ok"] else "[red]too much sag[/red]"))
     t = Table(title="drive traction at running speed")
-    for col in ("drive", "at m", "demand kN", "limit kN", "set by", "use %", "slip", "T1 kN",
-                "T2 kN"):
+    for col in ("drive", "at m", "demand kN", "share %", "limit kN", "set by", "use %",
+                "slip", "T1 kN", "T2 kN", "at rest kN"):
         t.add_column(col, justify="right")
     for d in out["drives"]:
         slip = "-" if d["slip_fraction"] is None else f"{d['slip_fraction']:.3f}"
         use = d["utilisation"] * 100
+        share = "-" if d["share"] is None else f"{d['share'] * 100:.0f}"
         style = "" if d["ok"] else "red"
         t.add_row(d["name"], f"{d['position_m']:.1f}", f"{d['traction_demand_N'] / 1e3:.2f}",
-                  f"{d['traction_limit_N'] / 1e3:.2f}", d["limit_kind"], f"{use:.0f}", slip,
-                  f"{d['tight_side_tension_N'] / 1e3:.2f}", f"{d['slack_side_tension_N'] / 1e3:.2f}",
+                  share, f"{d['traction_limit_N'] / 1e3:.2f}", d["limit_kind"], f"{use:.0f}",
+                  slip, f"{d['tight_side_tension_N'] / 1e3:.2f}",
+                  f"{d['slack_side_tension_N'] / 1e3:.2f}", f"{d['rest_holding_N'] / 1e3:.2f}",
                   style=style)
     con.print(t)
     broken = [v for v in out["limits"] if not v["ok"]]
