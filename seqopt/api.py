@@ -38,7 +38,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import threadpoolctl
 
 from seqopt.errors import ComputationError, InputError, SeqoptError
 from seqopt.export import FORMATS, SampledSchedule, render, sample_schedule
@@ -1127,6 +1126,8 @@ _blas_state = {"registered": False, "ipopt_loaded": False}  # once per process
 def _casadi_blas_controller() -> None:
     """threadpoolctl's OpenBLAS controller, registered for CasADi's own OpenBLAS (whose
     file name threadpoolctl does not know), once per process."""
+    import threadpoolctl
+
     if not _blas_state["registered"]:
         cls = type("CasadiOpenBLASController", (threadpoolctl.OpenBLASController,),
                    {"filename_prefixes": (_CASADI_OPENBLAS,)})
@@ -1140,6 +1141,7 @@ def _load_ipopt() -> None:
     if _blas_state["ipopt_loaded"]:
         return
     import casadi  # heavy: only a solve needs it here
+    import threadpoolctl
 
     loaded = any(i["prefix"] == _CASADI_OPENBLAS for i in threadpoolctl.threadpool_info())
     if not loaded:
@@ -1160,6 +1162,10 @@ def limit_blas_threads(threads: int | None = 1):
     ``OPENBLAS_NUM_THREADS=1`` in the environment before the process starts does the
     same for the whole process (the ``seqopt`` command sets it).
 
+    The limits are set with threadpoolctl, imported here on first use; its import sets
+    ``KMP_DUPLICATE_LIB_OK`` (for processes with two OpenMP runtimes) unless the
+    environment sets it. Importing seqopt and the verbs that do not solve change nothing.
+
     Parameters
     ----------
     threads : int or None
@@ -1168,9 +1174,11 @@ def limit_blas_threads(threads: int | None = 1):
     if threads is None:
         yield
         return
+    from threadpoolctl import threadpool_limits
+
     _casadi_blas_controller()
     _load_ipopt()
-    with threadpoolctl.threadpool_limits(limits=int(threads), user_api="blas"):
+    with threadpool_limits(limits=int(threads), user_api="blas"):
         yield
 
 
