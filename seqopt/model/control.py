@@ -18,9 +18,9 @@ state (:mod:`seqopt.model.rest`) and the statics (:mod:`seqopt.statics`) use:
   running, :mod:`seqopt.statics` splits it by the belt lengths between them instead, as
   for velocity-held drives).
 
-Each applied force is the demand through the drive's smooth torque limit, and a slave's
-the master's applied force times its gain through its own, as in the dynamics, so a
-steady state of the dynamics has exactly these forces.
+Each applied force is the demand through the drive's torque limit, and a slave's the
+master's applied force times its gain through its own, as in the dynamics, so a steady
+state of the dynamics has exactly these forces.
 """
 
 from __future__ import annotations
@@ -138,8 +138,8 @@ def control_plan(model, order, loop_mass_kg=None) -> ControlPlan:
 
 
 def limited_N(force_N, limit_N):
-    """The force through the drive's smooth torque limit (inf: no limit), N."""
-    return force_N if not np.isfinite(limit_N) else dc.smooth_limit_N(force_N, limit_N)
+    """The force through the drive's torque limit (inf: no limit), N. RHS-safe."""
+    return force_N if not np.isfinite(limit_N) else dc.torque_limited_N(force_N, limit_N)
 
 
 def slave_forces_N(plan: ControlPlan, k: int, master_N: float) -> dict[int, float]:

@@ -33,7 +33,7 @@ Node law (eq 4.35): M dv/dt = F_i - F_(i-1) - M_g g sin(theta) - F_drag(v) + F_d
 A velocity-controlled drive replaces its node's equation by dv/dt = a_ref(t) while it has
 power; its traction is computed afterwards from the node balance (section 4.2.6). Every
 other drive's F_drive is its motor's force: a speed-controlled drive's PI controller on
-its reference speed, with droop and a smooth torque limit; a slave's share of its
+its reference speed, with droop and a torque limit; a slave's share of its
 master's force; a torque-controlled drive's saturating speed controller
 (:mod:`seqopt.physics.drive_control`).
 
@@ -158,10 +158,7 @@ class BeltDynamics:
         if c.speed or c.lagged:
             hold = self.rest_drive_forces_N()
             for j, k in enumerate(c.speed):
-                lim = c.limit_N[k]
-                demand = hold[k] if not np.isfinite(lim) else dc.smooth_limit_inverse_N(
-                    hold[k], lim)
-                y[sl["z"].start + j] = (demand * (1.0 + c.kp_N_s_per_m[j] * c.droop_m_s_per_N[j])
+                y[sl["z"].start + j] = (hold[k] * (1.0 + c.kp_N_s_per_m[j] * c.droop_m_s_per_N[j])
                                         / c.ki_N_per_m[j])
             for q, j in enumerate(c.lagged):
                 master = c.slave_master[j]
@@ -375,7 +372,7 @@ class BeltDynamics:
 
         A torque-controlled drive: F = F_rated tanh(k (v_ref - v) / F_rated). A speed
         loop: its PI demand with droop (:func:`~seqopt.physics.drive_control.pi_demand_N`)
-        through its smooth torque limit, the integrator with back-calculation. A slave:
+        through its torque limit, the integrator with back-calculation. A slave:
         its master's force per unit of the master's rating, lagged where it has a delay,
         times its gain, through its own limit. Without power the integrators hold and
         the lags fall to zero with the master's force.

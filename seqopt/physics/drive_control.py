@@ -43,7 +43,6 @@ import numpy as np
 
 from seqopt.physics import _math as m
 
-
 # --------------------------------------------------------------------------- PI design
 def bandwidth_factor(damping_ratio: float) -> float:
     """Ratio w_b / w_n of the PI loop's -3 dB bandwidth to its natural frequency, eq (2).
@@ -162,22 +161,15 @@ def droop_slope_m_s_per_N(droop_percent: float, running_speed_m_s: float,
     return 0.01 * droop_percent * running_speed_m_s / rated_traction_N
 
 
-def smooth_limit_N(force_N, limit_N, sharpness: int = 8):
-    """Force limited smoothly to +-limit: F / (1 + (F / L)^p)^(1/p), N. RHS-safe.
+def torque_limited_N(force_N, limit_N):
+    """The force clipped to +-limit, as a drive's current limit clips its torque, N.
+    RHS-safe.
 
-    An even integer ``sharpness`` p keeps it smooth through zero for the optimiser; at
-    p = 8 it is within 0.05 % of F up to half the limit (so there the loop is the linear
-    one of eq 1), 0.92 L at F = L, and tends to L beyond.
+    A hard clip, so that below the limit the loop is exactly the linear one of eq (1) and
+    a steady state shares the load exactly by the droop lines or ratios; the kink at the
+    limit is what the integrator and the optimiser see only where the limit is reached.
     """
-    return force_N / (1.0 + (force_N / limit_N) ** sharpness) ** (1.0 / sharpness)
-
-
-def smooth_limit_inverse_N(applied_N: float, limit_N: float, sharpness: int = 8) -> float:
-    """The force whose smooth limit (:func:`smooth_limit_N`) is ``applied_N``, N:
-    F / (1 - (F_applied / L)^p)^(1/p), for |F_applied| < L."""
-    if abs(applied_N) >= limit_N:
-        raise ValueError(f"{applied_N} N is beyond the limit {limit_N} N")
-    return applied_N / (1.0 - (applied_N / limit_N) ** sharpness) ** (1.0 / sharpness)
+    return m.fmin(m.fmax(force_N, -limit_N), limit_N)
 
 
 def pi_demand_N(speed_error_m_s, integral_m, kp_N_s_per_m, ki_N_per_m, droop_m_s_per_N):

@@ -315,11 +315,11 @@ class SpeedControl(Strict):
     w_n = w_b / sqrt(1 + 2 zeta^2 + sqrt((1 + 2 zeta^2)^2 + 1)) the natural frequency of
     the closed loop (K_p s + K_i) / (M s^2 + K_p s + K_i) whose -3 dB bandwidth is w_b
     (:mod:`seqopt.physics.drive_control`). M is ``tuning_mass_kg``, or by default the
-    drive's share by rating of the loop's whole moving mass (belt, load, idlers, pulleys
-    and drives at the belt line): the mass it accelerates on a rigid belt when every drive
-    pulls in proportion to its rating.
+    drive's share by rating of the loop's whole moving mass (belt, design load, idlers,
+    pulleys and drives at the belt line): the mass it accelerates on a rigid belt when
+    every drive pulls in proportion to its rating.
 
-    The controller's force is limited smoothly to ``torque_limit_fraction`` of the rated
+    The controller's force is clipped to ``torque_limit_fraction`` of the rated
     traction, motoring and braking; while the limit holds, the integrator is pulled back
     with the tracking time ``tracking_time_s`` (anti-windup by back-calculation; default
     half the integral time K_p / K_i). ``droop_percent`` lowers the speed reference by
@@ -373,7 +373,7 @@ class SlaveControl(Strict):
     The master's torque reference is passed in per unit of its rating; the slave applies
     ``ratio`` times it per unit of its own rating (F_s = r F_m F_rated,s / F_rated,m), after
     a first-order lag of ``delay_s`` (the drive bus and the torque loop; 0: none), limited
-    smoothly to ``torque_limit_fraction`` of its rating. The master is a drive with
+    to ``torque_limit_fraction`` of its rating. The master is a drive with
     ``control = "speed"`` or ``"torque"``.
     """
 
