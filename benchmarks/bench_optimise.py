@@ -202,10 +202,15 @@ def main(argv=None) -> int:
     # SPRAL reads these at start-up, should a problem choose it; harmless for the others
     os.environ.setdefault("OMP_CANCELLATION", "TRUE")
     os.environ.setdefault("OMP_PROC_BIND", "TRUE")
+    from seqopt.api import limit_blas_threads
     from seqopt.schema.problem import load_problem
 
     lp = load_problem(args.problem)
+    with limit_blas_threads(1):  # reproducible IPOPT iterates, as the seqopt command has
+        return _run(args, lp)
 
+
+def _run(args, lp) -> int:
     def log(msg):
         if not args.json:
             print(msg, file=sys.stderr, flush=True)

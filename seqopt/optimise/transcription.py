@@ -266,9 +266,9 @@ class StartNLP:
         self.P_sym = ca.MX.sym("tie offsets", 4 * self.K)
         self.T = [[self.T_sym[self.group_of[(k, j)]] + self.P_sym[4 * k + j] for j in range(4)]
                   for k in range(self.K)]
-        # the phase boundaries: the groups' variables alone
-        self.TB = [[self.T_sym[self.group_of[(k, j)]] for j in range(4)] for k in range(self.K)]
         self._breakpoint_constraints()
+        self._copies: dict[str, str] = {}   # decision -> its interval copies
+        self.TC = self._interval_copies("breakpoints", self.T_sym, g0)
         self.cases = [self._case(c) for c in cases]
         for c in self.cases:
             self._dynamics(c)
@@ -316,22 +316,67 @@ class StartNLP:
         self.n_intervals = len(self.interval_phase)
         self.n_pts = len(self.col_phase)
         self.n_ext = len(self.ext_phase)
+        self.col_interval_index = np.arange(self.n_pts) // self.degree
+        self.ext_interval_index = np.array([i for i, _tau in self.extra_interval], int)
 
-    def point_times(self, T, extra: bool = False):
-        """Times of the collocation (or extra) points for breakpoint rows ``T`` (numbers:
-        an array; symbols: a 1 x n row)."""
-        if isinstance(T, np.ndarray):
-            t = self.layout.times(self.mesh, T)
-            return t[self.n_pts:] if extra else t[:self.n_pts]
-        B = self.mesh.boundaries(T)
+    def point_times(self, T: np.ndarray, extra: bool = False) -> np.ndarray:
+        """Times of the collocation (or extra) points at breakpoint rows ``T``, s."""
+        t = self.layout.times(self.mesh, T)
+        return t[self.n_pts:] if extra else t[:self.n_pts]
+
+    def _interval_copies(self, name: str, decision, x0):
+        """Per interval a copy of each entry of ``decision`` (n x 1), tied to it by one row
+        each; returns the copies as n x intervals.
+
+        A decision that enters the rows of every point (a phase boundary, an elastic
+        slack, a peak) would otherwise be a dense column of the constraints' Jacobian
+        and a dense row of the Hessian; each point's rows use its own interval's copy
+        instead, so that the KKT matrix keeps the banded structure in time."""
+        ca = self.ca
+        n, n_i = decision.shape[0], self.n_intervals
+        copies = self._variable(f"{name} (interval copies)", n * n_i,
+                                np.tile(np.broadcast_to(np.asarray(x0, float), (n,)), n_i),
+                                -np.inf, np.inf)
+        self._copies[name] = f"{name} (interval copies)"
+        C = ca.reshape(copies, n, n_i)
+        self._constrain(f"{name} (interval copies)", C - ca.repmat(decision, 1, n_i), 0.0, 0.0)
+        return C
+
+    def _at_points(self, C, extra: bool):
+        """The interval copies ``C`` (n x intervals) at each collocation (or extra) point:
+        n x points."""
+        idx = self.ext_interval_index if extra else self.col_interval_index
+        return C[:, [int(i) for i in idx]]
+
+    def _at_every_point(self, C):
+        """The interval copies ``C`` at the collocation points, then the extra points."""
+        return self.ca.horzcat(self._at_points(C, False), self._at_points(C, True))
+
+    def _fill_copies(self, w: np.ndarray) -> np.ndarray:
+        """``w`` with every interval copy set to its decision's value."""
+        for name, copies in self._copies.items():
+            w[self._slice(copies)] = np.tile(w[self._slice(name)], self.n_intervals)
+        return w
+
+    def _boundary_rows(self, extra: bool):
+        """Per phase boundary (0, every group, Ts, t_end), its value at each point of the
+        phase: a 1 x points row of the interval copies, or a number."""
+        B = self._at_points(self.TC, extra)
+        return [0.0, *[B[g, :] for g in range(len(self.mesh.groups))], self.Ts, self.mesh.t_end]
+
+    def _symbolic_point_times(self, extra: bool):
+        """Times of the collocation (or extra) points in the decisions: a 1 x n row."""
+        ca = self.ca
+        B = self._boundary_rows(extra)
         phase, frac = ((self.ext_phase, self.ext_frac) if extra
                        else (self.col_phase, self.col_frac))
-        ca = self.ca
         parts = []
         for p in range(self.mesh.n_phases):
             sel = np.nonzero(phase == p)[0]
             if sel.size:
-                parts.append(B[p] + (B[p + 1] - B[p]) * ca.DM(frac[sel]).T)
+                lo, hi = (b if isinstance(b, float) else b[:, [int(i) for i in sel]]
+                          for b in (B[p], B[p + 1]))
+                parts.append(lo + (hi - lo) * ca.DM(frac[sel]).T)
         return ca.horzcat(*parts)
 
     def _drive_motion(self, t_row, extra: bool):
@@ -339,9 +384,11 @@ class StartNLP:
         the segment its phase puts it on."""
         ca = self.ca
         phase = self.ext_phase if extra else self.col_phase
+        B = self._at_points(self.TC, extra)
         xs, vs, accs = [], [], []
         for k in range(self.K):
-            T = self.T[k]
+            # each point's own copies of the drive's breakpoints
+            T = [B[self.group_of[(k, j)], :] + self.P_sym[4 * k + j] for j in range(4)]
             px, pv, pa = [], [], []
             start = 0
             for p in range(self.mesh.n_phases):
@@ -349,8 +396,9 @@ class StartNLP:
                 if not count:
                     continue
                 t = t_row[:, start:start + count]
-                x, v, a = profiles.segment_motion(self.segments[p][k], t, T[0], T[1], T[2],
-                                                  T[3], self.vc, self.v, self.shape)
+                Tp = [Tj[:, start:start + count] for Tj in T]
+                x, v, a = profiles.segment_motion(self.segments[p][k], t, *Tp,
+                                                  self.vc, self.v, self.shape)
                 px.append(x)
                 pv.append(v)
                 pa.append(a)
@@ -499,7 +547,7 @@ class StartNLP:
         case.z_index = self._wname[-1][1]
         Z = ca.reshape(case.Z, nf, n)
         S = ca.DM(case.scale)
-        t_col = self.point_times(self.TB)
+        t_col = self._symbolic_point_times(extra=False)
         xs, vs, accs = self._drive_motion(t_col, extra=False)
         offset = self._offset(case, t_col)
         free_abs = ca.repmat(S, 1, n) * Z + offset
@@ -528,7 +576,7 @@ class StartNLP:
                 L[i * d + r, e] = np.polyval(lagrange_basis(self.tau, r), tau)
         A_abs = ca.horzcat(ca.DM(y0[case.free]), free_abs)
         free_e = ca.mtimes(A_abs, ca.sparsify(ca.DM(L)))
-        t_ext = self.point_times(self.TB, extra=True)
+        t_ext = self._symbolic_point_times(extra=True)
         xe, ve, ae = self._drive_motion(t_ext, extra=True)
         Ye = self._full_states(case, free_e, xe, ve, self.n_ext)
         te, qe, xce = case.compiled.out_held.map(self.n_ext, "serial")(
@@ -541,10 +589,13 @@ class StartNLP:
     def _interval_lengths_at_points(self):
         """1 x n_pts: the length of the interval each collocation point is in."""
         ca = self.ca
-        B = self.mesh.boundaries(self.TB)
+        B = self._boundary_rows(extra=False)
         parts = []
         for p, n_p in enumerate(self.mesh.intervals):
-            parts.append(ca.repmat((B[p + 1] - B[p]) / n_p, 1, n_p * self.degree))
+            sel = [int(i) for i in np.nonzero(self.col_phase == p)[0]]
+            lo, hi = (b if isinstance(b, float) else b[:, sel] for b in (B[p], B[p + 1]))
+            length = (hi - lo) / n_p
+            parts.append(ca.repmat(length, 1, len(sel)) if isinstance(length, float) else length)
         return ca.horzcat(*parts)
 
     def _limits(self):
@@ -569,7 +620,8 @@ class StartNLP:
                     name = f"{pl.name} slack ({case.compiled.mesh.loading})"
                     slack = self._variable(name, 1, 0.0, 0.0, np.inf)
                     self.slacks.append((name, self.ca.vec(rows)))
-                    rows = rows + self.ca.repmat(slack, rows.shape[0], rows.shape[1])
+                    at = self._at_every_point(self._interval_copies(name, slack, 0.0))
+                    rows = rows + self.ca.repmat(at, rows.shape[0], 1)
                 self._constrain(f"{pl.name} limit", rows, 0.0, np.inf)
 
     def _objective(self):
@@ -592,8 +644,10 @@ class StartNLP:
                 bound = self.lp.max_tension_N / self.Tr if term.name == "peak_tension" else np.inf
                 top = self._variable(term.name, 1, 1.0, -np.inf, bound)
                 self.peaks[term.name] = top
+                at = self._at_every_point(self._interval_copies(term.name, top, 1.0))
                 for i, case in enumerate(self.cases):
-                    s = top - term.signal(case.signals, case.compiled.mesh.loading)
+                    signal = term.signal(case.signals, case.compiled.mesh.loading)
+                    s = ca.repmat(at, signal.shape[0], 1) - signal
                     if self.peak_rows is not None and term.name == "peak_tension":
                         keep = np.nonzero(self.peak_rows[i].ravel(order="F"))[0]
                         s = ca.vec(s)[list(keep)]
@@ -648,7 +702,7 @@ class StartNLP:
         for name, sl in self._wname:
             if name == "start_time":
                 w0[sl] = float(T[:, 3 if self.pb.decision.min_duration_s else 0].max() / self.Ts)
-        return w0
+        return self._fill_copies(w0)
 
     def project(self, w0: np.ndarray, iterations: int = 5, tol: float = 1e-8) -> np.ndarray:
         """``w0`` with each case's states moved onto the collocation equations at its
@@ -686,7 +740,7 @@ class StartNLP:
         out = fun(w, self.parameters())
         for (name, _rows), rows in zip(self.slacks, out if isinstance(out, (list, tuple)) else [out]):
             w[self._slice(name)] = max(0.0, -float(np.min(np.asarray(rows)))) + margin
-        return w
+        return self._fill_copies(w)
 
     def slack_values(self, w) -> dict[str, float]:
         """The elastic slacks at ``w``: how far each limit gives (scaled units)."""
