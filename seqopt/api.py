@@ -108,7 +108,8 @@ def check_parameter(value, parameter: str, field: str | None = None):
 
     Returns
     -------
-    The value, unchanged.
+    float or int
+        The value, unchanged.
 
     Raises
     ------
@@ -1369,6 +1370,8 @@ class PlcTables(_Document):
     dt_s = property(lambda self: self.sampled.dt_s, doc="Sample step, s.")
     unit = property(lambda self: self.sampled.unit, doc="m/s, percent or rpm.")
     samples = property(lambda self: self.sampled.n_steps + 1, doc="Samples per table.")
+    stop_samples = property(lambda self: None if self.sampled.stop is None else
+                            self.sampled.stop.n_steps + 1, doc="Samples per stop table.")
     t_s = property(lambda self: self.sampled.t_s, doc="Sample times, s.")
 
     @property
@@ -1390,7 +1393,7 @@ class PlcTables(_Document):
     def crc32(self) -> int:
         """CRC-32 of the tables as REALs, which the exported function block recomputes
         before a start (:func:`seqopt.export.st.tables_crc32`)."""
-        return tables_crc32([t.values for t in self.sampled.tables])
+        return tables_crc32([t.values for t in self.sampled.handover_tables])
 
     def render(self, fmt: str) -> str:
         """The tables as text: ``csv``, ``st`` (an IEC 61131-3 function block),
@@ -1440,13 +1443,14 @@ class PlcTables(_Document):
         return fig
 
     def push(self, endpoint: str, nodes: Sequence[str], timeout_s: float = 5.0,
-             flag_node: str | None = None, checksum_node: str | None = None) -> PushResult:
+             flag_node: str | None = None, checksum_node: str | None = None,
+             stop_nodes: Sequence[str] | None = None) -> PushResult:
         """Hand the tables to a PLC over OPC UA (see :func:`push`)."""
-        return push(self, endpoint, nodes, timeout_s, flag_node, checksum_node)
+        return push(self, endpoint, nodes, timeout_s, flag_node, checksum_node, stop_nodes)
 
 
 def export_tables(schedule, dt_s: float, units: str = "m/s", model=None,
-                  drives: Sequence[str] | None = None) -> PlcTables:
+                  drives: Sequence[str] | None = None, stop=None) -> PlcTables:
     """Sample a schedule's speed profiles into fixed-step tables for a PLC.
 
     Parameters
@@ -1464,16 +1468,23 @@ def export_tables(schedule, dt_s: float, units: str = "m/s", model=None,
         schedule to its running speed.
     drives : sequence of str, optional
         Drives to export, in this order (default all).
+    stop : optional
+        A stop schedule (``kind`` ``stop``) for the same drives, as ``schedule``: its
+        tables join the start's. Without one the block's stop plays the start tables
+        mirrored in time.
 
     Returns
     -------
     PlcTables
     """
     sched = load_schedule(schedule)
+    halt = load_schedule(stop) if stop is not None else None
     model = load_model(model) if model is not None else None
     picked = list(drives) if drives is not None else None
     return PlcTables(sample_schedule(sched.schedule, dt_s, units, model, picked,
-                                     source=sched.source))
+                                     source=sched.source,
+                                     stop=halt.schedule if halt is not None else None,
+                                     stop_source=halt.source if halt is not None else ""))
 
 
 @dataclass(frozen=True)
@@ -1489,7 +1500,8 @@ class PushResult:
 
 
 def push(tables, endpoint: str, nodes: Sequence[str], timeout_s: float = 5.0,
-         flag_node: str | None = None, checksum_node: str | None = None) -> PushResult:
+         flag_node: str | None = None, checksum_node: str | None = None,
+         stop_nodes: Sequence[str] | None = None) -> PushResult:
     """Hand speed tables to a PLC over OPC UA as one set (:mod:`seqopt.export.push`):
     every node checked before any write, the valid flag cleared, the tables and their
     CRC-32 checksum written, the flag set. Needs ``pip install 'seqopt[opcua]'``.
@@ -1507,6 +1519,9 @@ def push(tables, endpoint: str, nodes: Sequence[str], timeout_s: float = 5.0,
     flag_node, checksum_node : str, optional
         The Boolean valid flag and the UInt32 checksum nodes (default beside the first
         table node: ``bTablesValid`` and ``dwTablesCrc``).
+    stop_nodes : sequence of str, optional
+        With stop tables, a Float array node per drive for them (default beside each
+        table node: ``aStop_<drive>``).
 
     Returns
     -------
@@ -1525,6 +1540,7 @@ def push(tables, endpoint: str, nodes: Sequence[str], timeout_s: float = 5.0,
                                        f"{type(tables).__name__}")
     nodes = list(nodes)
     flag, checksum = handover_nodes(nodes, flag_node, checksum_node)
-    written = push_tables(tables.sampled, endpoint, nodes, timeout_s, flag, checksum)
+    written = push_tables(tables.sampled, endpoint, nodes, timeout_s, flag, checksum,
+                          list(stop_nodes) if stop_nodes is not None else None)
     return PushResult(list(written), flag, checksum, tables.crc32, tables.samples)
 
