@@ -246,7 +246,7 @@ def _sampled_tables(args):
 
     model = api.load_model(args.model) if args.model else None
     drives = [d.strip() for d in args.drives.split(",")] if args.drives is not None else None
-    return api.export_tables(args.schedule, args.dt, args.units, model, drives)
+    return api.export_tables(args.schedule, args.dt, args.units, model, drives, args.stop)
 
 
 def _cmd_export(args) -> int:
@@ -261,7 +261,8 @@ def _cmd_export(args) -> int:
         raise cannot_write(args.output, exc, "-o") from None
     print(f"{args.output}: {args.format}, {len(tables.drive_names)} drive(s) x "
           f"{tables.samples} samples at {tables.dt_s:g} s in {tables.unit}; "
-          f"max interpolation error {tables.max_interpolation_error:.3g} {tables.unit}")
+          f"max interpolation error {tables.max_interpolation_error:.3g} {tables.unit}"
+          + (f"; stop tables {tables.stop_samples} samples" if tables.stop_samples else ""))
     return 0
 
 
@@ -270,9 +271,10 @@ def _cmd_push(args) -> int:
 
     tables = _sampled_tables(args)
     done = api.push(tables, args.endpoint, args.node, args.timeout, args.flag_node,
-                    args.checksum_node)
-    for drive, node in done.written:
-        print(f"{drive} -> {node}: {done.samples} Float values")
+                    args.checksum_node, args.stop_node)
+    counts = [done.samples] * len(args.node) + [tables.stop_samples] * len(args.node)
+    for (drive, node), n in zip(done.written, counts):
+        print(f"{drive} -> {node}: {n} Float values")
     print(f"checksum {done.checksum_node} = 16#{done.crc32:08X}; valid flag {done.flag_node} "
           f"set")
     return 0
@@ -289,6 +291,10 @@ def _add_table_args(p):
     p.add_argument("--model", default=None, help="model file or name (for --units rpm)")
     p.add_argument("--drives", default=None,
                    help="comma-separated drives to export, in this order (default all)")
+    p.add_argument("--stop", default=None,
+                   help="stop schedule JSON file (kind 'stop') for the same drives: its tables "
+                        "join the start's (default: the block's stop plays the start tables "
+                        "mirrored in time)")
 
 
 def _cmd_compare(args) -> int:
@@ -522,6 +528,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="UInt32 (DWORD) node for the tables' CRC-32, which the exported block "
                         "recomputes before a start (default: as --flag-node, with "
                         "dwTablesCrc)")
+    s.add_argument("--stop-node", action="append", default=None,
+                   help="node id of a stop table (with --stop), once per drive as --node "
+                        "(default: beside each --node, its last dot-separated part replaced by "
+                        "the block's aStop_<drive>)")
     s.set_defaults(func=_cmd_push)
     s = sub.add_parser("compare", help="simulate the start strategies and schedule files over a "
                                        "problem's loading cases: tables, figures, broken limits")

@@ -1,6 +1,7 @@
-"""PLC export (issue 6): tables that reproduce the schedule, ST that an independent IEC
-61131-3 parser (blark) accepts, PLCopen XML that validates against TC6 v2.01, one-line
-errors, and an OPC UA push read back from a loopback server."""
+"""PLC export (issues 6 and 16): tables that reproduce the schedule and its stop, ST that an
+independent IEC 61131-3 parser (blark) accepts, PLCopen XML that validates against TC6
+v2.01, one-line errors, and an OPC UA push read back from a loopback server. The block
+compiled and run is tests/test_st_compiled.py."""
 
 import asyncio
 import json
@@ -18,7 +19,9 @@ import pytest
 from seqopt.cli import main
 from seqopt.errors import InputError
 from seqopt.export import render, sample_schedule
-from seqopt.export.st import INTERNAL_NAMES, TABLE_PREFIX, iec_identifiers, is_keyword
+from seqopt.export.st import (INTERNAL_NAMES, STOP_TABLE_PREFIX, TABLE_PREFIX, iec_identifiers,
+                              is_keyword, tables_crc32)
+from seqopt.export.tables import profile_speed
 from seqopt.physics.profiles import start_speed_m_s
 from seqopt.schema import load_model
 from seqopt.schema.schedule import DriveProfile, Schedule, load_schedule
@@ -223,7 +226,8 @@ def test_st_parses_with_blark_and_declares_every_drive():
     fb = tree.items[0]
     assert str(fb.name) == "FB_SeqoptStart"
     decl = declared(fb)
-    assert decl["VAR_INPUT"] == ["bStart", "bAbort", "rCycle_s", "rDecel", "nCheckPerCall"]
+    assert decl["VAR_INPUT"] == ["bStart", "bStop", "bAbort", "rDecel", "nCheckPerCall"]
+    assert "fbClock" in decl["VAR"] and "rCycle_s" not in src  # time from the PLC's clock
     assert decl["VAR_OUTPUT"][:3] == ["D1", "D2", "D3"]
     assert "aTab_D2" in decl["VAR"]
     assert "sample step 2 s" in src and "schedule.json" not in src  # no source: in-memory
@@ -321,7 +325,7 @@ def test_cli_export_writes_every_format(tmp_path, capsys):
         assert out.stat().st_size > 0
     assert "max interpolation error" in capsys.readouterr().out
     assert (tmp_path / "out.csv").read_text().startswith("t_s,D2_speed_m_s,D1_speed_m_s\n")
-    assert "source schedule: schedule.json" in (tmp_path / "out.st").read_text()
+    assert "start schedule: schedule.json" in (tmp_path / "out.st").read_text()
     assert not list(tmp_path.glob(".out.*"))  # no temporary files left behind
     assert main(["export", str(sched), "--format", "csv", "--dt", "1", "--units", "rpm",
                  "--model", str(POUCH), "-o", str(tmp_path / "rpm.csv")]) == 0
@@ -379,6 +383,7 @@ def free_port() -> int:
 
 PUSH_DT = 0.5
 N_PUSH = 41  # 20 s at 0.5 s
+N_PUSH_STOP = 33  # the 16 s stop_schedule at 0.5 s
 
 
 @pytest.fixture(scope="module")
@@ -399,6 +404,8 @@ def opcua_server():
         plc = await server.nodes.objects.add_object(idx, "PLC")
         for name, kind, n in (("tabD1", ua.VariantType.Float, N_PUSH),
                               ("tabD2", ua.VariantType.Float, N_PUSH),
+                              ("aStop_D1", ua.VariantType.Float, N_PUSH_STOP),
+                              ("aStop_D2", ua.VariantType.Float, N_PUSH_STOP),
                               ("tabDouble", ua.VariantType.Double, N_PUSH),
                               ("tabShort", ua.VariantType.Float, 10)):
             var = await plc.add_variable(ua.NodeId(name, idx), name, ua.Variant([0.0] * n, kind))
@@ -449,6 +456,34 @@ def test_push_writes_float_arrays_read_back(opcua_server, tmp_path, capsys):
     assert "D2 -> " + nodes[0] in capsys.readouterr().out
     got = read_back(url, nodes)
     assert np.array_equal(np.float32(got[0]), np.float32(sampled.tables[1].values))
+
+
+def test_push_writes_the_stop_tables_and_the_checksum_of_all(opcua_server, tmp_path, capsys):
+    from seqopt.export.push import push_tables
+
+    url, idx = opcua_server
+    nodes = [f"ns={idx};s=tabD1", f"ns={idx};s=tabD2"]
+    stop_nodes = [f"ns={idx};s=aStop_D1", f"ns={idx};s=aStop_D2"]  # the default names
+    handover = [f"ns={idx};s=bTablesValid", f"ns={idx};s=dwTablesCrc"]
+    sampled = sample_schedule(staggered_schedule(), PUSH_DT, drives=["D1", "D2"],
+                              stop=stop_schedule())
+    assert push_tables(sampled, url, nodes) == list(zip(["D1", "D2", "D1 stop", "D2 stop"],
+                                                        nodes + stop_nodes))
+    *tables, flag, crc = read_back(url, nodes + stop_nodes + handover)
+    for tab, values in zip(sampled.handover_tables, tables):
+        assert np.array_equal(np.float32(values), np.float32(tab.values))
+    assert flag is True and crc == tables_crc32([t.values for t in sampled.handover_tables])
+    # through the command line, with the stop nodes named, in the order --drives gives
+    sched = write_schedule(tmp_path, staggered_schedule())
+    stop = write_schedule(tmp_path, stop_schedule(), "stop.json")
+    assert main(["push", str(sched), "--stop", str(stop), "--dt", str(PUSH_DT), "--drives",
+                 "D2,D1", "--endpoint", url, "--node", nodes[0], "--node", nodes[1],
+                 "--stop-node", stop_nodes[0], "--stop-node", stop_nodes[1]]) == 0
+    out = capsys.readouterr().out
+    assert f"D2 -> {nodes[0]}: {N_PUSH} Float values" in out
+    assert f"D2 stop -> {stop_nodes[0]}: {N_PUSH_STOP} Float values" in out
+    got = read_back(url, stop_nodes[:1])[0]
+    assert np.array_equal(np.float32(got), np.float32(sampled.stop.tables[1].values))
 
 
 def test_push_to_a_double_node_fails_clearly_and_writes_nothing(opcua_server, tmp_path, capsys):
@@ -505,6 +540,8 @@ def test_push_to_a_silent_server_times_out(tmp_path, capsys):
     (["--endpoint", "opc.tcp://127.0.0.1:4840", "--node", "ns=2;s=a", "--node", "ns=2;s=b"],
      "2 node(s) for 1 drive(s)"),
     (["--endpoint", "opc.tcp://127.0.0.1:4840", "--node", "ns=x;q"], "not an OPC UA node id"),
+    (["--endpoint", "opc.tcp://127.0.0.1:4840", "--node", "ns=2;s=a", "--stop-node",
+      "ns=2;s=b"], "--stop-node: the tables have no stop tables (export with --stop)"),
 ])
 def test_push_argument_errors(tmp_path, capsys, args, words):
     sched = write_schedule(tmp_path, thesis_schedule())
@@ -516,3 +553,167 @@ def test_push_argument_errors(tmp_path, capsys, args, words):
 def test_schedule_file_round_trip(tmp_path):
     p = write_schedule(tmp_path, staggered_schedule())
     assert load_schedule(p) == staggered_schedule()
+
+
+# ---------------------------------------------------------------------- stop tables
+
+def stop_schedule():
+    """A sequenced stop of the staggered drives (breakpoints of the start form, measured
+    from the stop command: speed at t = start form at Ts - t)."""
+    return Schedule(model="robinson2016_pouch_1km", strategy="sequenced stop", kind="stop",
+                    drives=[drive("D3", 3.0, 4.0, 5.0, 12.5, 16.0, shape="nordell"),
+                            drive("D1", 0.0, 1.0, 2.0, 9.0, 16.0),
+                            drive("D2", 1.5, 2.5, 3.5, 11.0, 16.0)])
+
+
+def test_stop_tables_reproduce_the_stop_profile():
+    sampled = sample_schedule(staggered_schedule(), STAGGERED_DT, stop=stop_schedule())
+    stop = sampled.stop
+    assert stop.n_steps == 1600 and [t.name for t in stop.tables] == ["D1", "D2", "D3"]
+    dense = np.linspace(0.0, 16.0, 40_001)
+    for tab in stop.tables:
+        d = tab.drive
+        assert tab.values[0] == d.speed_m_s and tab.values[-1] == 0.0
+        assert np.all(np.diff(tab.values) <= 0)  # a stop only slows down
+        t = np.sort(np.concatenate([dense, d.Ts_s - np.array([d.T0_s, d.T1_s, d.T2_s,
+                                                               d.Tf_s])]))
+        err = np.abs(np.interp(t, stop.t_s, tab.values) - profile_speed(d, t, "stop")).max()
+        assert err < 1e-3 and tab.max_error == pytest.approx(err, rel=0.05, abs=1e-6)
+        # the stop travels the start form's distance (eq 6.26, mirrored)
+        x = np.trapezoid(tab.values, stop.t_s)
+        assert x == pytest.approx(d.distance_m(), rel=1e-3)
+    # all tables in the hand-over order: start, then stop
+    assert [t.name for t in sampled.handover_tables] == ["D1", "D2", "D3"] * 2
+
+
+def test_start_as_a_stop_schedule_is_the_start_mirrored():
+    start = staggered_schedule()
+    mirror = start.model_copy(update={"kind": "stop"})
+    sampled = sample_schedule(start, 0.5, stop=mirror)
+    for a, b in zip(sampled.tables, sampled.stop.tables):
+        np.testing.assert_allclose(b.values, a.values[::-1], atol=1e-12)
+
+
+@pytest.mark.parametrize("change, field, words", [
+    (lambda s: s.model_copy(update={"kind": "start"}), "kind",
+     "the stop schedule is of kind 'start'"),
+    (lambda s: s.model_copy(update={"drives": s.drives[:2]}), "drives",
+     "no stop profile for drive 'D2'"),
+    (lambda s: s.model_copy(update={"drives": s.drives + [drive("D9")]}), "drives[3].name",
+     "unknown drive 'D9'"),
+    (lambda s: s.model_copy(update={"drives": [s.drives[0].model_copy(
+        update={"speed_m_s": 4.0})] + s.drives[1:]}), "drives[0].speed_m_s",
+     "drive 'D3' stops from 4 m/s but its start ends at 5 m/s"),
+])
+def test_a_stop_that_does_not_fit_the_start_is_refused(change, field, words):
+    with pytest.raises(InputError) as exc:
+        sample_schedule(staggered_schedule(), 0.5, stop=change(stop_schedule()),
+                        stop_source="stop.json")
+    assert exc.value.field == field and words in str(exc.value)
+    assert "stop.json" in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_a_stop_schedule_is_not_exported_as_a_start():
+    with pytest.raises(InputError) as exc:
+        sample_schedule(stop_schedule(), 0.5)
+    assert exc.value.field == "kind" and "--stop" in str(exc.value)
+    with pytest.raises(InputError, match="longer than the schedule"):
+        sample_schedule(staggered_schedule(), 18.0, stop=stop_schedule())  # 16 s stop
+
+
+def test_drive_selection_applies_to_the_stop():
+    sampled = sample_schedule(staggered_schedule(), 0.5, drives=["D3", "D1"],
+                              stop=stop_schedule())
+    assert [t.name for t in sampled.stop.tables] == ["D3", "D1"]
+    pct = sample_schedule(staggered_schedule(), 0.5, "percent", stop=stop_schedule())
+    assert pct.stop.tables[0].values[0] == 100.0 and pct.stop.tables[0].values[-1] == 0.0
+
+
+def test_stop_table_names_never_clash():
+    names = ["D1", "aStop_D1", "aTab_D1", "Stop_D1", "bStop"]
+    idents = iec_identifiers(names)
+    own = [n.upper() for i in idents for n in (i, TABLE_PREFIX + i, STOP_TABLE_PREFIX + i)]
+    assert len(own) == len(set(own)) and not set(own) & {n.upper() for n in INTERNAL_NAMES}
+    assert idents[0] == "D1" and idents[4] == "bStop_2"
+
+
+def test_csv_carries_the_stop_columns_held_to_the_longer_table():
+    sampled = sample_schedule(staggered_schedule(), 0.5, stop=stop_schedule())
+    rows = [line.split(",") for line in render(sampled, "csv").strip().split("\n")]
+    assert rows[0] == ["t_s", "D1_speed_m_s", "D2_speed_m_s", "D3_speed_m_s",
+                       "D1_stop_speed_m_s", "D2_stop_speed_m_s", "D3_stop_speed_m_s"]
+    assert len(rows) == 1 + 41  # the 20 s start is the longer
+    stop = np.array([[float(x) for x in r[4:]] for r in rows[1:]])
+    want = np.column_stack([t.values for t in sampled.stop.tables])
+    np.testing.assert_allclose(stop[:33], want, rtol=1e-8)  # 9 significant digits
+    assert (stop[33:] == 0).all()  # the stop's final value held on
+    # without a stop schedule the file is the start's alone
+    assert render(sample_schedule(staggered_schedule(), 0.5), "csv").split("\n")[0] == \
+        "t_s,D1_speed_m_s,D2_speed_m_s,D3_speed_m_s"
+
+
+def test_json_carries_the_stop_and_the_checksum_of_all_tables():
+    sampled = sample_schedule(staggered_schedule(), 0.5, stop=stop_schedule(),
+                              stop_source="stop.json")
+    out = json.loads(render(sampled, "json"))
+    assert out["crc32"] == tables_crc32([t.values for t in sampled.handover_tables])
+    stop = out["stop"]
+    assert Schedule.model_validate(stop["schedule"]) == stop_schedule()
+    assert stop["source"] == "stop.json" and stop["samples"] == 33 and stop["end_s"] == 16.0
+    tab = stop["tables"][1]
+    assert tab["drive"] == "D2" and tab["table"] == "aStop_D2"
+    assert tab["column"] == "D2_stop_speed_m_s"
+    d2 = stop_schedule().drives[2]
+    assert np.allclose(tab["values"], profile_speed(d2, np.array(stop["t_s"]), "stop"))
+    alone = json.loads(render(sample_schedule(staggered_schedule(), 0.5), "json"))
+    assert alone["stop"] is None and out["tables"] == alone["tables"]
+
+
+def test_st_with_stop_tables_parses_with_blark():
+    sampled = sample_schedule(staggered_schedule(), 0.5, stop=stop_schedule())
+    src = render(sampled, "st")
+    decl = declared(blark_parse(elide_tables(src)).items[0])
+    assert {"aStop_D1", "aStop_D2", "aStop_D3", "fbClock"} <= set(decl["VAR"])
+    assert {"N_STOP_LAST", "N_START_VALUES"} <= set(decl["VAR"])  # blark: VAR CONSTANT too
+    assert "aStop_D3 : ARRAY[0..32] OF REAL" in src and "aTab_D3 : ARRAY[0..40] OF REAL" in src
+    crc = tables_crc32([t.values for t in sampled.handover_tables])
+    assert f"dwTablesCrc : DWORD := 16#{crc:08X}" in src
+    # without a stop schedule: no stop tables, the stop reads the start tables backwards
+    alone = render(sample_schedule(staggered_schedule(), 0.5), "st")
+    assert "aStop_" not in alone and "rRead := 20.0 - rTime_s;" in alone
+    assert "mirrored in time" in alone
+
+
+def test_plcopen_with_stop_tables_validates_against_tc6(tc6_schema):
+    from lxml import etree
+
+    sampled = sample_schedule(staggered_schedule(), 0.5, stop=stop_schedule())
+    text = render(sampled, "plcopen")
+    tc6_schema.validate(text.encode("utf-8"))
+    ns = {"p": "http://www.plcopen.org/xml/tc6_0201"}
+    pou = etree.fromstring(text.encode("utf-8")).find("p:types/p:pous/p:pou", ns)
+    local = "p:interface/p:localVars/p:variable"
+    table = pou.find(f"{local}[@name='aStop_D2']", ns)
+    assert table.find("p:type/p:array/p:dimension", ns).get("upper") == "32"
+    assert len(table.findall("p:initialValue/p:arrayValue/p:value", ns)) == 33
+    assert pou.find(f"{local}[@name='fbClock']/p:type/p:derived", ns).get("name") == "TON"
+    clock_max = pou.find(f"{local}[@name='T_CLOCK_MAX']", ns)
+    assert clock_max.find("p:type/p:TIME", ns) is not None
+    inputs = [v.get("name") for v in pou.findall("p:interface/p:inputVars/p:variable", ns)]
+    assert inputs == ["bStart", "bStop", "bAbort", "rDecel", "nCheckPerCall"]
+
+
+def test_cli_export_with_a_stop_schedule(tmp_path, capsys):
+    start = write_schedule(tmp_path, staggered_schedule())
+    stop = write_schedule(tmp_path, stop_schedule(), "stop.json")
+    out = tmp_path / "block.st"
+    assert main(["export", str(start), "--stop", str(stop), "--format", "st", "--dt", "0.5",
+                 "-o", str(out)]) == 0
+    assert "stop tables 33 samples" in capsys.readouterr().out
+    assert "stop schedule: stop.json (strategy 'sequenced stop'" in out.read_text()
+    # a start given as the stop: one line, nothing written
+    bad = tmp_path / "bad.st"
+    assert main(["export", str(start), "--stop", str(start), "--format", "st", "--dt", "0.5",
+                 "-o", str(bad)]) != 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "schedule.json: kind:" in err and not bad.exists()

@@ -447,6 +447,9 @@ int main(void) {
             int n, start, abort_; scanf("%d %d %d", &n, &start, &abort_);
             for (int c = 0; c < n; c++) {
                 fb.BSTART.value = start; fb.BABORT.value = abort_;
+                __CURRENT_TIME.tv_nsec += 10000000;  /* a 10 ms task: the block's TON */
+                if (__CURRENT_TIME.tv_nsec >= 1000000000) {
+                    __CURRENT_TIME.tv_sec++; __CURRENT_TIME.tv_nsec -= 1000000000; }
                 FB_SEQOPTSTART_body__(&fb);
             }
             printf("%d %d %d %d %d %u", fb.NSTATE.value, fb.NERROR.value, fb.BBUSY.value,

@@ -1,8 +1,9 @@
-"""PLCopen TC6 XML (v2.01): the start block of :mod:`seqopt.export.st` as a project.
+"""PLCopen TC6 XML (v2.01): the block of :mod:`seqopt.export.st` as a project.
 
 One ``pou`` of ``pouType="functionBlock"``: its interface holds the input, output,
-constant and local variables (the tables with ``arrayValue`` initial values) and its body
-the same Structured Text statements. The file validates against the TC6 v2.01 schema
+constant and local variables (the start and stop tables with ``arrayValue`` initial
+values, the timer ``fbClock`` as a ``derived`` type ``TON``) and its body the same
+Structured Text statements. The file validates against the TC6 v2.01 schema
 (``tc6_xml_v201.xsd``), so CODESYS, TwinCAT, Beremiz and other PLCopen importers take it.
 The hand-over variables come with it: the valid flag ``bTablesValid`` (initially TRUE) and
 the checksum ``dwTablesCrc`` (a DWORD, initially the CRC-32 of the exported tables) among
@@ -29,6 +30,8 @@ from seqopt.export.tables import SampledSchedule
 NS = "http://www.plcopen.org/xml/tc6_0201"
 XHTML = "http://www.w3.org/1999/xhtml"
 _NSMAP = {None: NS, "xhtml": XHTML}
+FUNCTION_BLOCK_TYPES = ("TON",)
+"""Types of the block's variables that are function blocks (TC6 ``derived`` types)."""
 
 
 def _el(parent, tag: str, **attrs) -> etree._Element:
@@ -53,19 +56,22 @@ def creation_time() -> str:
     return datetime.fromtimestamp(stamp, tz=timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
-def _variable(parent, v: Var, n_last: int) -> None:
+def _variable(parent, v: Var) -> None:
     """One ``<variable>``: type, initial value, documentation."""
     var = _el(parent, "variable", name=v.name)
     typ = _el(var, "type")
     if v.type == "ARRAY":
         arr = _el(typ, "array")
-        _el(arr, "dimension", lower=0, upper=n_last)
+        _el(arr, "dimension", lower=0, upper=len(v.values) - 1)
         _el(_el(arr, "baseType"), "REAL")
         values = _el(_el(var, "initialValue"), "arrayValue")
         for x in v.values:
             _el(_el(values, "value"), "simpleValue", value=x)
     else:
-        _el(typ, v.type)
+        if v.type in FUNCTION_BLOCK_TYPES:
+            _el(typ, "derived", name=v.type)
+        else:
+            _el(typ, v.type)
         if v.initial is not None:
             _el(_el(var, "initialValue"), "simpleValue", value=v.initial)
     if v.comment:
@@ -73,14 +79,13 @@ def _variable(parent, v: Var, n_last: int) -> None:
 
 
 def _interface(pou, fb: FunctionBlock) -> None:
-    n_last = int(next(v.initial for v in fb.constants if v.name == "N_LAST"))
     iface = _el(pou, "interface")
     for tag, vars_, attrs in (("inputVars", fb.inputs, {}), ("outputVars", fb.outputs, {}),
                               ("localVars", fb.constants, {"constant": "true"}),
                               ("localVars", fb.locals, {})):
         section = _el(iface, tag, **attrs)
         for v in vars_:
-            _variable(section, v, n_last)
+            _variable(section, v)
 
 
 def build_project(fb: FunctionBlock, project_name: str) -> etree._Element:

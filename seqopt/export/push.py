@@ -4,9 +4,13 @@ asyncua is the ``opcua`` extra (``pip install 'seqopt[opcua]'``) and is imported
 when a push runs; without it :func:`require_asyncua` says so in one line.
 
 Each exported drive's table goes to one node, in order: the first ``--node`` receives the
-first drive's table (the schedule's order, or the order given with ``--drives``). A table
-node must be a writable array of Float (IEC REAL); a plain list of Python floats would go
-out as Double, which a REAL node refuses, so the values are sent as a Float variant.
+first drive's table (the schedule's order, or the order given with ``--drives``). Tables
+exported with a stop schedule go to one more node each (``--stop-node``, in the same
+order; by default beside the drive's ``--node``: its string identifier with the last
+dot-separated part replaced by the block's stop table, ``ns=4;s=PLC_PRG.fbStart.aTab_D1``
+gives ``ns=4;s=PLC_PRG.fbStart.aStop_D1``). A table node must be a writable array of
+Float (IEC REAL); a plain list of Python floats would go out as Double, which a REAL node
+refuses, so the values are sent as a Float variant.
 
 The controller must never start from a mix of new and old tables, so the push writes two
 more nodes, which the exported function block (:mod:`seqopt.export.st`) declares beside
@@ -14,7 +18,8 @@ its tables:
 
 * the valid flag, a Boolean (``bTablesValid``, BOOL), and
 * the checksum, a UInt32 (``dwTablesCrc``, DWORD): :func:`seqopt.export.st.tables_crc32`
-  of the tables as written, which the block recomputes before it starts.
+  of all the tables as written (start, then stop), which the block recomputes before it
+  starts or stops.
 
 By default both sit beside the first table node: its string identifier with the last
 dot-separated part replaced by the block's variable name (``ns=4;s=PLC_PRG.fbStart.aTab_D1``
@@ -59,7 +64,8 @@ from urllib.parse import urlparse
 import numpy as np
 
 from seqopt.errors import InputError, SeqoptError
-from seqopt.export.st import CHECKSUM_NAME, FLAG_NAME, tables_crc32
+from seqopt.export.st import (CHECKSUM_NAME, FLAG_NAME, STOP_TABLE_PREFIX, iec_identifiers,
+                              tables_crc32)
 from seqopt.export.tables import SampledSchedule
 
 DEFAULT_TIMEOUT_S = 5.0
@@ -110,14 +116,42 @@ def _parse_node(text: str, option: str):
                                        "ns=4;i=1001)") from None
 
 
-def _parse_nodes(nodes: list[str], sampled: SampledSchedule):
+def _parse_nodes(nodes: list[str], sampled: SampledSchedule, option: str = "--node"):
     """The node ids, one per exported drive, as asyncua NodeIds."""
     names = [t.name for t in sampled.tables]
     if len(nodes) != len(names):
-        raise InputError("", "--node", f"{len(nodes)} node(s) for {len(names)} drive(s) "
-                                       f"({', '.join(names)}): give one --node per drive, in "
-                                       f"that order")
-    return [_parse_node(text, "--node") for text in nodes]
+        raise InputError("", option, f"{len(nodes)} node(s) for {len(names)} drive(s) "
+                                     f"({', '.join(names)}): give one {option} per drive, in "
+                                     f"that order")
+    return [_parse_node(text, option) for text in nodes]
+
+
+def stop_table_nodes(nodes: list[str], sampled: SampledSchedule,
+                     stop_nodes: list[str] | None = None) -> list[str]:
+    """The stop tables' node ids: none without stop tables; else as given, or each beside
+    its drive's table node (see the module doc). InputError when a default cannot be
+    derived, or stop nodes are given for tables without a stop."""
+    if sampled.stop is None:
+        if stop_nodes:
+            raise InputError(stop_nodes[0], "--stop-node", "the tables have no stop tables "
+                                                           "(export with --stop)")
+        return []
+    if stop_nodes:
+        _parse_nodes(list(stop_nodes), sampled, "--stop-node")
+        return list(stop_nodes)
+    require_asyncua()
+    from asyncua import ua
+
+    idents = iec_identifiers([t.name for t in sampled.tables])
+    out = []
+    for text, nid, ident in zip(nodes, _parse_nodes(nodes, sampled), idents):
+        if nid.NodeIdType != ua.NodeIdType.String:
+            raise InputError(text, "--stop-node", "no default beside a non-string node id: "
+                                                  "give --stop-node")
+        head, dot, _ = nid.Identifier.rpartition(".")
+        out.append(ua.NodeId(f"{head}{dot}{STOP_TABLE_PREFIX}{ident}",
+                             nid.NamespaceIndex).to_string())
+    return out
 
 
 def handover_nodes(nodes: list[str], flag_node: str | None = None,
@@ -411,8 +445,8 @@ async def _push(sampled: SampledSchedule, endpoint: str, tables: list[_Target],
         await _write(client, [checksum], timeout_s)
 
         step.set(f"setting the valid flag {flag.text}",
-                 f"the tables and the checksum are written; whether the flag is set is "
-                 f"unknown (if it is, the PLC starts from the complete new tables)",
+                 "the tables and the checksum are written; whether the flag is set is "
+                 "unknown (if it is, the PLC starts from the complete new tables)",
                  f"the tables and the checksum are written; {unset}")
         flag.variant = ua.Variant(True, ua.VariantType.Boolean)
         await _write(client, [flag], timeout_s)
@@ -440,7 +474,14 @@ async def _push(sampled: SampledSchedule, endpoint: str, tables: list[_Target],
                         f"{step.leaves}") from None
     finally:
         await _close(client, timeout_s)
-    return list(zip([t.name for t in sampled.tables], [t.text for t in tables]))
+    return list(zip(table_labels(sampled), [t.text for t in tables]))
+
+
+def table_labels(sampled: SampledSchedule) -> list[str]:
+    """What each hand-over table is, in order: its drive (``D1``), for a stop table the
+    drive and ``stop`` (``D1 stop``)."""
+    return [t.name for t in sampled.tables] + (
+        [f"{t.name} stop" for t in sampled.stop.tables] if sampled.stop is not None else [])
 
 
 def _raise_interrupted(endpoint: str, step: _Step, signals: dict):
@@ -473,28 +514,33 @@ async def _close(client, timeout_s: float) -> None:
 
 
 def _targets(sampled: SampledSchedule, nodes: list[str], flag_node: str | None,
-             checksum_node: str | None):
-    """The table, flag and checksum targets with their values; InputError for bad ids."""
+             checksum_node: str | None, stop_nodes: list[str] | None = None):
+    """The table (start, then stop), flag and checksum targets with their values;
+    InputError for bad ids."""
     require_asyncua()
     from asyncua import ua
 
     node_ids = _parse_nodes(nodes, sampled)
+    stop_texts = stop_table_nodes(nodes, sampled, stop_nodes)
+    stop_ids = [_parse_node(text, "--stop-node") for text in stop_texts]
     flag_text, checksum_text = handover_nodes(nodes, flag_node, checksum_node)
+    options = ["--node"] * len(nodes) + ["--stop-node"] * len(stop_texts)
     tables = []
-    for t, text, nid in zip(sampled.tables, nodes, node_ids):
+    for t, label, text, nid, option in zip(sampled.handover_tables, table_labels(sampled),
+                                           nodes + stop_texts, node_ids + stop_ids, options):
         values = np.asarray(t.values, dtype=np.float64).astype(np.float32)
         if not np.all(np.isfinite(values)):
-            raise InputError("", "--node", f"table of drive '{t.name}' holds a value that is "
-                                           f"not finite as a REAL")
+            raise InputError("", option, f"table of drive '{label}' holds a value that is "
+                                         f"not finite as a REAL")
         tables.append(_Target(text, nid, "table", len(values),
                               ua.Variant([float(v) for v in values], ua.VariantType.Float)))
-    crc = tables_crc32([t.values for t in sampled.tables])
+    crc = tables_crc32([t.values for t in sampled.handover_tables])
     flag = _Target(flag_text, _parse_node(flag_text, "--flag-node"), "flag")
     checksum = _Target(checksum_text, _parse_node(checksum_text, "--checksum-node"),
                        "checksum", variant=ua.Variant(crc, ua.VariantType.UInt32))
     seen = {}
-    for target, option in [(t, "--node") for t in tables] + [(flag, "--flag-node"),
-                                                              (checksum, "--checksum-node")]:
+    for target, option in list(zip(tables, options)) + [(flag, "--flag-node"),
+                                                         (checksum, "--checksum-node")]:
         key = target.node_id.to_string()
         if key in seen:
             raise InputError(target.text, option, f"the same node as {seen[key]}: the tables, "
@@ -504,14 +550,15 @@ def _targets(sampled: SampledSchedule, nodes: list[str], flag_node: str | None,
 
 
 async def _run(sampled: SampledSchedule, endpoint: str, nodes: list[str], timeout_s: float,
-               flag_node: str | None, checksum_node: str | None, handle_signals: bool):
+               flag_node: str | None, checksum_node: str | None, handle_signals: bool,
+               stop_nodes: list[str] | None = None):
     check_endpoint(endpoint)
     if not timeout_s > 0:
         raise InputError("", "--timeout", f"must be positive, got {timeout_s!r}")
     if not timeout_s <= MAX_TIMEOUT_S:
         raise InputError("", "--timeout", f"must be at most {MAX_TIMEOUT_S:g} s, got "
                                           f"{timeout_s!r}")
-    tables, flag, checksum = _targets(sampled, nodes, flag_node, checksum_node)
+    tables, flag, checksum = _targets(sampled, nodes, flag_node, checksum_node, stop_nodes)
     step = _Step()
     signals: dict = {}
     installed = []
@@ -543,18 +590,22 @@ async def _run(sampled: SampledSchedule, endpoint: str, nodes: list[str], timeou
 
 async def push_tables_async(sampled: SampledSchedule, endpoint: str, nodes: list[str],
                             timeout_s: float = DEFAULT_TIMEOUT_S, flag_node: str | None = None,
-                            checksum_node: str | None = None) -> list[tuple[str, str]]:
+                            checksum_node: str | None = None,
+                            stop_nodes: list[str] | None = None) -> list[tuple[str, str]]:
     """:func:`push_tables` for callers already inside an event loop (e.g. a notebook);
     signals are left to the caller."""
-    return await _run(sampled, endpoint, nodes, timeout_s, flag_node, checksum_node, False)
+    return await _run(sampled, endpoint, nodes, timeout_s, flag_node, checksum_node, False,
+                      stop_nodes)
 
 
 def push_tables(sampled: SampledSchedule, endpoint: str, nodes: list[str],
                 timeout_s: float = DEFAULT_TIMEOUT_S, flag_node: str | None = None,
-                checksum_node: str | None = None) -> list[tuple[str, str]]:
-    """Hand the tables over (``nodes[i]`` gets ``sampled.tables[i]``; the flag and checksum
-    nodes as :func:`handover_nodes` gives them; see the module doc for the steps); return
-    the (drive, node) pairs written. Raises InputError for bad arguments and
+                checksum_node: str | None = None,
+                stop_nodes: list[str] | None = None) -> list[tuple[str, str]]:
+    """Hand the tables over (``nodes[i]`` gets ``sampled.tables[i]``, the stop tables go
+    to the nodes :func:`stop_table_nodes` gives; the flag and checksum nodes as
+    :func:`handover_nodes` gives them; see the module doc for the steps); return the
+    (:func:`table_labels`, node) pairs written. Raises InputError for bad arguments and
     :class:`PushError` when the server cannot be reached, refuses a node or a step fails."""
     main_thread = threading.current_thread() is threading.main_thread()
     saved = {}
@@ -562,7 +613,7 @@ def push_tables(sampled: SampledSchedule, endpoint: str, nodes: list[str],
         saved = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         return asyncio.run(_run(sampled, endpoint, nodes, timeout_s, flag_node,
-                                checksum_node, main_thread))
+                                checksum_node, main_thread, stop_nodes))
     finally:
         # asyncio resets a handler it took to the default: give back the caller's
         for sig, handler in saved.items():

@@ -1,34 +1,56 @@
-"""IEC 61131-3 Structured Text: a FUNCTION_BLOCK that plays the start tables.
+"""IEC 61131-3 Structured Text: a FUNCTION_BLOCK that plays the start and the stop tables.
 
-The block is plain IEC 61131-3 (no vendor library, no TON): it counts its own calls and
-takes the time as ``calls * rCycle_s``, so it needs only the task's cycle time. Behaviour:
+The block is plain IEC 61131-3. Its one library element is the standard timer ``TON``
+(instance ``fbClock``): it gives the time since the current phase began from the PLC's
+own clock, so the tables play in real time whatever the task's cycle time and however
+much a cycle overruns. The timer's TIME becomes seconds as ``TIME_TO_REAL(ET) /
+TIME_TO_REAL(T#1s)``, which holds whether the runtime's ``TIME_TO_REAL`` counts
+milliseconds (CODESYS, TwinCAT) or seconds (matiec). Behaviour (``nState`` in brackets):
 
-* idle, all speed references 0;
-* a rising edge of ``bStart`` while idle (and ``bAbort`` FALSE) runs the tables from
-  t = 0, interpolating linearly between samples (``bBusy``);
-* after the last sample the final speeds are held (``bDone``); the block stays there until
-  an abort, and ignores ``bStart`` (a restart would drop a running belt's reference to 0);
-* ``bAbort`` (latched) ramps every reference down to 0 at ``rDecel`` (table units per s;
-  default the fastest drive's speed over the schedule's duration); when all are 0 the block
-  is idle again (``bAborted`` stays TRUE until the next start). A non-positive ``rDecel`` or
-  ``rCycle_s`` cannot ramp, so the references drop to 0 at once and the drives' own ramps
-  apply.
+* idle (0): all speed references 0;
+* a rising edge of ``bStart`` while idle, with ``bAbort`` and ``bStop`` FALSE, checks the
+  tables (4), then runs the start tables from t = 0 (1, ``bBusy``), interpolating
+  linearly between samples;
+* after the last sample the final speeds are held (2, ``bDone``); ``bStart`` is ignored
+  until the block is idle again (a restart would drop a running belt's reference to 0);
+* a rising edge of ``bStop`` while starting or holding checks the tables (5, the
+  references hold meanwhile), then runs the stop from t = 0 (6, ``bStopping``): each
+  reference becomes the lower of its value and its stop table at t, so from holding it
+  is the stop table itself, and from part way through a start no drive speeds up or
+  jumps: each holds its speed until its stop profile comes down to it. After the stop
+  tables every reference is 0 and the block is idle, ``bStopped`` TRUE until the next
+  start. The stop tables are ``aStop_<drive>`` when the export had a stop schedule, else
+  the start tables mirrored in time (each drive's start table read at its Ts - t, the
+  stop ``seqopt simulate --event stop`` runs);
+* a stop during the check before a start cancels the start; a stop while idle, stopping
+  or aborting changes nothing, nor does a start during a stop;
+* ``bAbort`` (a level) while anything moves (starting, holding, checking before a stop,
+  stopping) ramps every reference from where it is down to 0 at ``rDecel`` (3; table
+  units per s; default the fastest drive's speed over the start's duration); when all
+  are 0 the block is idle again (``bAborted`` stays TRUE until the next start). A
+  non-positive ``rDecel`` cannot ramp, so the references drop to 0 at once and the
+  drives' own ramps apply. An abort during the check before a start ends the check.
 
 Table hand-over (``seqopt push``): the tables, the valid flag ``bTablesValid`` and the
 checksum ``dwTablesCrc`` are variables of the block's instance, which a push writes in the
-order flag FALSE, tables, checksum, flag TRUE. The block starts only from a complete set:
+order flag FALSE, tables, checksum, flag TRUE. The block runs only a complete set:
 
 * a start edge with ``bTablesValid`` FALSE is refused (``nError`` 1);
 * otherwise the block checks the tables first (``bChecking``, ``nCheckPerCall`` values per
-  call, all at once when not positive): it recomputes :func:`tables_crc32` over them and
-  refuses the start when a value is not finite (``nError`` 3) or the result differs from
-  ``dwTablesCrc`` (``nError`` 2); the check ends as soon as the flag drops (``nError`` 1);
-* a flag cleared while the tables run (a push under way) ramps down as an abort does
-  (``nError`` 4); while holding, the final speeds are kept without reading the tables, so
-  a push for the next start leaves a running belt alone.
+  call, all at once when not positive): it recomputes :func:`tables_crc32` over all of
+  them (start and stop) and refuses the start when a value is not finite (``nError`` 3)
+  or the result differs from ``dwTablesCrc`` (``nError`` 2); the check ends as soon as
+  the flag drops (``nError`` 1);
+* a stop edge checks the tables the same way, since a push may have replaced them while
+  the belt ran; a belt must stop all the same, so a cleared flag or a failed check ramps
+  down as an abort does, with the ``nError`` saying why (1, 2 or 3) and ``bAborted`` set;
+* a flag cleared while the start or the stop tables run (a push under way) ramps down as
+  an abort does (``nError`` 4); while holding, the final speeds are kept without reading
+  the tables, so a push for the next start leaves a running belt alone (its next stop
+  runs the new stop tables).
 
 The exported file's own tables come with the flag set and their checksum, so the block runs
-them as exported. ``nError`` is 0 after a start that passed the check.
+them as exported. ``nError`` is 0 after a start or stop that passed the check.
 
 Drive names become IEC identifiers through :func:`iec_identifiers`; the same block
 description (:class:`FunctionBlock`) is rendered here as text and by
@@ -38,6 +60,7 @@ description (:class:`FunctionBlock`) is rendered here as text and by
 from __future__ import annotations
 
 import re
+import textwrap
 import unicodedata
 import zlib
 from dataclasses import dataclass
@@ -48,6 +71,8 @@ from seqopt.export.tables import SampledSchedule
 
 FB_NAME = "FB_SeqoptStart"
 TABLE_PREFIX = "aTab_"
+STOP_TABLE_PREFIX = "aStop_"
+TABLE_PREFIXES = (TABLE_PREFIX, STOP_TABLE_PREFIX)
 FLAG_NAME = "bTablesValid"
 CHECKSUM_NAME = "dwTablesCrc"
 _VALUES_PER_LINE = 8
@@ -85,12 +110,20 @@ _TYPES = ("BOOL|BYTE|WORD|DWORD|LWORD|SINT|INT|DINT|LINT|USINT|UINT|UDINT|ULINT|
 # conversions are functions too: REAL_TO_INT, TRUNC_DINT, TO_REAL, ...
 _CONVERSION = re.compile(rf"^(?:(?:{_TYPES})_TO_(?:{_TYPES})|TRUNC_(?:{_TYPES})|TO_(?:{_TYPES}))$")
 
-# the block's own variables: a drive may not take these names
-INTERNAL_NAMES = ("bStart", "bAbort", "rCycle_s", "rDecel", "nCheckPerCall", "bBusy", "bDone",
-                  "bAborted", "bChecking", "nError", "rTime_s", "N_LAST", "N_VALUES",
-                  "R_STEP_S", FLAG_NAME, CHECKSUM_NAME, "bStartPrev", "nState", "nCycles",
-                  "nIdx", "rFrac", "rStepDown", "bMoving", "nChk", "nChkEnd", "nTab", "nPos",
-                  "nBit", "nExp", "rVal", "rAbs", "rMant", "dwWord", "dwCrc")
+# the block's own variables, with or without stop tables: a drive may not take these names
+INTERNAL_NAMES = ("bStart", "bStop", "bAbort", "rDecel", "nCheckPerCall", "bBusy", "bDone",
+                  "bStopping", "bStopped", "bAborted", "bChecking", "nError", "rTime_s",
+                  "N_LAST", "N_STOP_LAST", "N_START_VALUES", "N_VALUES", "R_STEP_S",
+                  "R_START_END_S", "R_STOP_END_S", "T_CLOCK_MAX", FLAG_NAME, CHECKSUM_NAME,
+                  "bStartPrev", "bStopPrev", "bStartEdge", "bStopEdge", "nState", "bNewPhase",
+                  "bTimed", "fbClock", "rPrevTime_s", "nIdx", "rPos", "rFrac", "rRead",
+                  "rStepDown", "bMoving", "nChk", "nChkEnd", "nTab", "nPos", "nBit",
+                  "nExp", "rVal", "rAbs", "rMant", "dwWord", "dwCrc")
+
+# ET of the block's timer stops at PT: 24 days is past any table (at most 100 000 samples
+# of a step no longer than the schedule, itself at most 1e5 s) and within a 32-bit TIME
+# in milliseconds, signed or not
+CLOCK_MAX = "T#24d"
 
 # the smallest normal and the largest finite REAL, as the checksum's ST twin spells them
 _REAL_MIN_NORMAL = "1.17549435E-38"
@@ -145,18 +178,23 @@ def sanitise(name: str) -> str:
 
 def iec_identifiers(names: list[str], reserved=INTERNAL_NAMES) -> list[str]:
     """One identifier per drive name: valid, not a keyword, and unique case-insensitively
-    together with its table ``aTab_<id>`` and the ``reserved`` names (``_2``, ``_3``... are
-    appended to break ties)."""
+    together with its tables ``aTab_<id>`` and ``aStop_<id>`` and the ``reserved`` names
+    (``_2``, ``_3``... are appended to break ties)."""
     used = {r.upper() for r in reserved}
     out = []
     for name in names:
         base = sanitise(name)
         ident, k = base, 2
-        while ident.upper() in used or (TABLE_PREFIX + ident).upper() in used:
+        while {n.upper() for n in _own_names(ident)} & used:
             ident, k = f"{base}_{k}", k + 1
-        used.update({ident.upper(), (TABLE_PREFIX + ident).upper()})
+        used.update(n.upper() for n in _own_names(ident))
         out.append(ident)
     return out
+
+
+def _own_names(ident: str) -> list[str]:
+    """The names a drive takes in the block: its output and its tables."""
+    return [ident] + [prefix + ident for prefix in TABLE_PREFIXES]
 
 
 def real_literal(x: float, as_real: bool = False) -> str:
@@ -185,8 +223,8 @@ def comment_text(text: str) -> str:
 
 @dataclass(frozen=True)
 class Var:
-    """One variable declaration: ``type`` is an elementary type name, or ``ARRAY`` for a
-    REAL table holding ``values``."""
+    """One variable declaration: ``type`` is an elementary type name, a function block's
+    (``TON``), or ``ARRAY`` for a REAL table holding ``values`` (indexed from 0)."""
 
     name: str
     type: str
@@ -212,45 +250,233 @@ def _unit_label(sampled: SampledSchedule) -> str:
     return {"m/s": "m/s", "percent": "% of the drive's running speed", "rpm": "rpm"}[sampled.unit]
 
 
+def _unit_label(sampled: SampledSchedule) -> str:
+    return {"m/s": "m/s", "percent": "% of the drive's running speed", "rpm": "rpm"}[sampled.unit]
+
+
 def header_lines(sampled: SampledSchedule, idents: list[str], name: str) -> list[str]:
-    """The header comment: source schedule, sample step, units, drive -> identifier."""
-    s = sampled.schedule
-    src = sampled.source.replace("\\", "/").rsplit("/", 1)[-1] if sampled.source else "-"
+    """The header comment: source schedules, sample step, units, drive -> identifiers."""
+    def origin(sch: SampledSchedule) -> str:
+        s = sch.schedule
+        src = sch.source.replace("\\", "/").rsplit("/", 1)[-1] if sch.source else "-"
+        return f"{src} (strategy '{s.strategy}', model '{s.model or '-'}')"
+
+    def extent(sch: SampledSchedule, what: str) -> str:
+        return (f"{what}: {sch.n_steps + 1} samples per table, t = 0 .. {sch.end_s:g} s "
+                f"({sch.schedule.kind} duration {sch.schedule.duration_s:g} s"
+                + (", padded to a whole step with the final speed)" if sch.padded else ")"))
+
+    stop = sampled.stop
+    errors = [t.max_error for t in sampled.handover_tables]
     lines = [
-        f"{name}: start schedule generated by seqopt",
-        f"source schedule: {src} (strategy '{s.strategy}', model '{s.model or '-'}')",
-        f"sample step {sampled.dt_s:g} s, {sampled.n_steps + 1} samples per table, "
-        f"t = 0 .. {sampled.end_s:g} s (schedule duration {s.duration_s:g} s"
-        + (", padded to a whole step with the final speed)" if sampled.padded else ")"),
+        f"{name}: start and stop tables generated by seqopt",
+        f"start schedule: {origin(sampled)}",
+        "stop schedule: " + (origin(stop) if stop is not None else
+                             "none, the stop plays the start tables mirrored in time "
+                             "(each drive's at its Ts - t)"),
+        f"sample step {sampled.dt_s:g} s; " + extent(sampled, "start"),
+    ]
+    if stop is not None:
+        lines.append(extent(stop, "stop"))
+    lines += [
         f"speed unit: {_unit_label(sampled)}; abort deceleration default "
         f"{sampled.default_decel():.6g} per s",
-        "linear interpolation error at most "
-        f"{max(t.max_error for t in sampled.tables):.3g} (table units)",
-        "call once per task cycle with rCycle_s = the task cycle time in s;",
-        "rising bStart runs the tables, the final speeds are held, bAbort ramps to 0.",
-        f"a start needs {FLAG_NAME} TRUE and the tables' CRC-32 equal to {CHECKSUM_NAME} "
-        "(else nError says why);",
+        f"linear interpolation error at most {max(errors):.3g} (table units)",
+        "call once per task cycle; the time comes from the PLC's clock (the TON fbClock).",
+        "rising bStart runs the start tables, the final speeds are held; rising bStop runs",
+        "the stop tables down to 0; bAbort ramps to 0 at rDecel.",
+        f"a start or stop needs {FLAG_NAME} TRUE and the tables' CRC-32 equal to "
+        f"{CHECKSUM_NAME} (else nError says why, and a stop ramps down at rDecel);",
         f"seqopt push clears {FLAG_NAME}, writes the tables and {CHECKSUM_NAME}, then sets it.",
         "drives:",
     ]
     for tab, ident in zip(sampled.tables, idents):
-        lines.append(f"  {tab.name} -> output {ident}, table {TABLE_PREFIX}{ident} "
-                     f"(T0 {tab.drive.T0_s:g}, T1 {tab.drive.T1_s:g}, T2 {tab.drive.T2_s:g}, "
-                     f"Tf {tab.drive.Tf_s:g}, Ts {tab.drive.Ts_s:g} s, {tab.drive.shape})")
+        d = tab.drive
+        tables = f"table {TABLE_PREFIX}{ident}" + (
+            f", stop table {STOP_TABLE_PREFIX}{ident}" if stop is not None else "")
+        lines.append(f"  {tab.name} -> output {ident}, {tables} "
+                     f"(start T0 {d.T0_s:g}, T1 {d.T1_s:g}, T2 {d.T2_s:g}, Tf {d.Tf_s:g}, "
+                     f"Ts {d.Ts_s:g} s, {d.shape})")
+    if stop is not None:
+        for tab in stop.tables:
+            d = tab.drive
+            lines.append(f"  {tab.name} stop: T0 {d.T0_s:g}, T1 {d.T1_s:g}, T2 {d.T2_s:g}, "
+                         f"Tf {d.Tf_s:g}, Ts {d.Ts_s:g} s, {d.shape} (speed at t = the "
+                         f"start form at Ts - t)")
     return [comment_text(line) for line in lines]
 
 
-def _body(idents: list[str]) -> str:
-    """The statements: edge detection, the table check, the state machine, one
-    interpolation per drive."""
-    def per_drive(template: str) -> str:
-        return "\n".join(template.format(o=i, a=TABLE_PREFIX + i, k=k)
-                         for k, i in enumerate(idents))
+def _indent(text: str, levels: int) -> str:
+    return textwrap.indent(text, "    " * levels)
 
-    return f"""(* a rising edge of bStart checks the tables, then runs them from t = 0, unless an
-   abort is pending; without the valid flag the start is refused *)
-IF bStart AND NOT bStartPrev AND NOT bAbort AND nState = 0 THEN
+
+def _lookup(time_expr: str, last: str) -> str:
+    """Statements setting ``nIdx`` and ``rFrac`` (0..1) to the interval of a table whose
+    last index is ``last`` at the time ``time_expr`` (s), clamped to the table."""
+    return f"""rPos := LIMIT(0.0, {time_expr} / R_STEP_S, DINT_TO_REAL({last}));
+(* REAL_TO_DINT rounds or truncates, by runtime: the interval is the floor either way *)
+nIdx := MIN(REAL_TO_DINT(rPos), {last} - 1);
+IF DINT_TO_REAL(nIdx) > rPos THEN
+    nIdx := nIdx - 1;
+END_IF;
+rFrac := rPos - DINT_TO_REAL(nIdx);"""
+
+
+def _interp(table: str) -> str:
+    """The linear interpolation of ``table`` in the interval :func:`_lookup` found."""
+    return f"{table}[nIdx] + ({table}[nIdx + 1] - {table}[nIdx]) * rFrac"
+
+
+def _crc_loop(idents: list[str], stop_tables: bool) -> str:
+    """The table check: CRC-32 of every table's REAL bit patterns in hand-over order."""
+    n = len(idents)
+    cases = [f"    {k}: rVal := {TABLE_PREFIX}{i}[nPos];" for k, i in enumerate(idents)]
+    if stop_tables:
+        cases += [f"    {n + k}: rVal := {STOP_TABLE_PREFIX}{i}[nPos];"
+                  for k, i in enumerate(idents)]
+        where = f"""IF nChk < N_START_VALUES THEN
+    nTab := nChk / (N_LAST + 1);
+    nPos := nChk - nTab * (N_LAST + 1);
+ELSE
+    nTab := (nChk - N_START_VALUES) / (N_STOP_LAST + 1);
+    nPos := nChk - N_START_VALUES - nTab * (N_STOP_LAST + 1);
+    nTab := nTab + {n};
+END_IF;"""
+    else:
+        where = """nTab := nChk / (N_LAST + 1);
+nPos := nChk - nTab * (N_LAST + 1);"""
+    return f"""(* CRC-32 over the tables' REAL bit patterns (seqopt.export.st.tables_crc32) *)
+IF nCheckPerCall <= 0 OR nCheckPerCall >= N_VALUES - nChk THEN
+    nChkEnd := N_VALUES;
+ELSE
+    nChkEnd := nChk + nCheckPerCall;
+END_IF;
+WHILE nChk < nChkEnd AND nError = 0 DO
+{_indent(where, 1)}
+    CASE nTab OF
+{_indent(chr(10).join(cases), 1)}
+    ELSE
+        rVal := 0.0;
+    END_CASE;
+    rAbs := ABS(rVal);
+    IF NOT (rAbs <= {_REAL_MAX}) THEN
+        nError := 3;
+    ELSIF rAbs < {_REAL_MIN_NORMAL} THEN
+        (* zero of either sign, or subnormal *)
+        dwWord := 16#00000000;
+    ELSE
+        (* rAbs = rMant * 2^(nExp - 150) with rMant a whole number in [2^23, 2^24);
+           scaling by powers of 2 is exact, so rMant and nExp are the REAL's own *)
+        rMant := rAbs;
+        nExp := 150;
+        WHILE rMant >= 4294967296.0 DO
+            rMant := rMant * 0.00390625;
+            nExp := nExp + 8;
+        END_WHILE;
+        WHILE rMant >= 16777216.0 DO
+            rMant := rMant * 0.5;
+            nExp := nExp + 1;
+        END_WHILE;
+        WHILE rMant < 32768.0 DO
+            rMant := rMant * 256.0;
+            nExp := nExp - 8;
+        END_WHILE;
+        WHILE rMant < 8388608.0 DO
+            rMant := rMant * 2.0;
+            nExp := nExp - 1;
+        END_WHILE;
+        dwWord := SHL(DINT_TO_DWORD(nExp), 23)
+                  OR (DINT_TO_DWORD(REAL_TO_DINT(rMant)) AND 16#007FFFFF);
+        IF rVal < 0.0 THEN
+            dwWord := dwWord OR 16#80000000;
+        END_IF;
+    END_IF;
+    (* the word least significant bit first: the reflected CRC-32 of its 4 bytes *)
+    dwCrc := dwCrc XOR dwWord;
+    FOR nBit := 1 TO 32 DO
+        IF (dwCrc AND 16#00000001) <> 16#00000000 THEN
+            dwCrc := SHR(dwCrc, 1) XOR 16#EDB88320;
+        ELSE
+            dwCrc := SHR(dwCrc, 1);
+        END_IF;
+    END_FOR;
+    nChk := nChk + 1;
+END_WHILE;"""
+
+
+# what moves ramps down at rDecel as an abort does
+_TO_RAMP = """nState := 3;
+bAborted := TRUE;
+bNewPhase := TRUE;"""
+
+
+def _stop_step(idents: list[str], stop_tables: bool, mirror: list[tuple[float, list[int]]]) -> str:
+    """Statements of a stopping call before the end: every reference the lower of its
+    value and its stop table at rTime_s."""
+    def follow(table: str, out: str) -> str:
+        return f"{out} := MIN({out}, {_interp(table)});"
+
+    if stop_tables:
+        parts = [_lookup("rTime_s", "N_STOP_LAST")]
+        parts += [follow(STOP_TABLE_PREFIX + i, i) for i in idents]
+        return "\n".join(parts)
+    parts = []
+    for ts, members in mirror:
+        parts.append(f"(* the start tables of Ts = {ts:g} s read backwards *)")
+        parts.append(f"rRead := {real_literal(ts)} - rTime_s;")
+        parts.append(_lookup("rRead", "N_LAST"))
+        parts += [follow(TABLE_PREFIX + idents[k], idents[k]) for k in members]
+    return "\n".join(parts)
+
+
+def _body(idents: list[str], stop_tables: bool, mirror: list[tuple[float, list[int]]]) -> str:
+    """The statements: edges, abort, stop and start commands, the table check, the clock,
+    the state machine with one interpolation per drive."""
+    def per_drive(template: str) -> str:
+        return "\n".join(template.format(o=i, a=TABLE_PREFIX + i) for i in idents)
+
+    ramp = "\n".join(f"{i} := MAX({i} - rStepDown, 0.0);\nbMoving := bMoving OR ({i} > 0.0);"
+                     for i in idents)
+    return f"""bStartEdge := bStart AND NOT bStartPrev;
+bStopEdge := bStop AND NOT bStopPrev;
+bStartPrev := bStart;
+bStopPrev := bStop;
+
+(* abort: whatever moves ramps down at rDecel from where it is *)
+IF bAbort THEN
+    IF nState = 1 OR nState = 2 OR nState = 5 OR nState = 6 THEN
+{_indent(_TO_RAMP, 2)}
+    ELSIF nState = 4 THEN
+        (* nothing moves yet: an abort during the check ends it *)
+        nState := 0;
+        bAborted := TRUE;
+    END_IF;
+END_IF;
+
+(* stop: from a start or from holding, check the tables, then run the stop tables *)
+IF bStopEdge THEN
+    IF nState = 4 THEN
+        (* nothing moves yet: the start is cancelled *)
+        nState := 0;
+    ELSIF nState = 1 OR nState = 2 THEN
+        IF {FLAG_NAME} THEN
+            nState := 5;
+            nError := 0;
+            nChk := 0;
+            dwCrc := 16#FFFFFFFF;
+        ELSE
+            (* no complete tables to stop by: the belt stops all the same *)
+{_indent(_TO_RAMP, 3)}
+            nError := 1;
+        END_IF;
+    END_IF;
+END_IF;
+
+(* start: from idle only, with no abort or stop requested; without the valid flag the
+   start is refused *)
+IF bStartEdge AND NOT bAbort AND NOT bStop AND nState = 0 THEN
     bAborted := FALSE;
+    bStopped := FALSE;
     IF {FLAG_NAME} THEN
         nState := 4;
         nError := 0;
@@ -260,200 +486,205 @@ IF bStart AND NOT bStartPrev AND NOT bAbort AND nState = 0 THEN
         nError := 1;
     END_IF;
 END_IF;
-bStartPrev := bStart;
-IF bAbort AND (nState = 1 OR nState = 2) THEN
-    nState := 3;
-    bAborted := TRUE;
-END_IF;
-IF bAbort AND nState = 4 THEN
-    (* nothing moves yet: an abort during the check ends it *)
-    nState := 0;
-    bAborted := TRUE;
-END_IF;
+
 (* a cleared flag means a push is replacing the tables *)
-IF NOT {FLAG_NAME} AND nState = 4 THEN
-    nState := 0;
-    nError := 1;
-END_IF;
-IF NOT {FLAG_NAME} AND nState = 1 THEN
-    nState := 3;
-    bAborted := TRUE;
-    nError := 4;
+IF NOT {FLAG_NAME} THEN
+    IF nState = 4 THEN
+        nState := 0;
+        nError := 1;
+    ELSIF nState = 5 THEN
+{_indent(_TO_RAMP, 2)}
+        nError := 1;
+    ELSIF nState = 1 OR nState = 6 THEN
+{_indent(_TO_RAMP, 2)}
+        nError := 4;
+    END_IF;
 END_IF;
 
-IF nState = 4 THEN
-    (* CRC-32 over the tables' REAL bit patterns (seqopt.export.st.tables_crc32) *)
-    IF nCheckPerCall <= 0 OR nCheckPerCall >= N_VALUES - nChk THEN
-        nChkEnd := N_VALUES;
-    ELSE
-        nChkEnd := nChk + nCheckPerCall;
-    END_IF;
-    WHILE nChk < nChkEnd AND nError = 0 DO
-        nTab := nChk / (N_LAST + 1);
-        nPos := nChk - nTab * (N_LAST + 1);
-        CASE nTab OF
-{per_drive("            {k}: rVal := {a}[nPos];")}
-        ELSE
-            rVal := 0.0;
-        END_CASE;
-        rAbs := ABS(rVal);
-        IF NOT (rAbs <= {_REAL_MAX}) THEN
-            nError := 3;
-        ELSIF rAbs < {_REAL_MIN_NORMAL} THEN
-            (* zero of either sign, or subnormal *)
-            dwWord := 16#00000000;
-        ELSE
-            (* rAbs = rMant * 2^(nExp - 150) with rMant a whole number in [2^23, 2^24);
-               scaling by powers of 2 is exact, so rMant and nExp are the REAL's own *)
-            rMant := rAbs;
-            nExp := 150;
-            WHILE rMant >= 4294967296.0 DO
-                rMant := rMant * 0.00390625;
-                nExp := nExp + 8;
-            END_WHILE;
-            WHILE rMant >= 16777216.0 DO
-                rMant := rMant * 0.5;
-                nExp := nExp + 1;
-            END_WHILE;
-            WHILE rMant < 32768.0 DO
-                rMant := rMant * 256.0;
-                nExp := nExp - 8;
-            END_WHILE;
-            WHILE rMant < 8388608.0 DO
-                rMant := rMant * 2.0;
-                nExp := nExp - 1;
-            END_WHILE;
-            dwWord := SHL(DINT_TO_DWORD(nExp), 23)
-                      OR (DINT_TO_DWORD(REAL_TO_DINT(rMant)) AND 16#007FFFFF);
-            IF rVal < 0.0 THEN
-                dwWord := dwWord OR 16#80000000;
-            END_IF;
-        END_IF;
-        (* the word least significant bit first: the reflected CRC-32 of its 4 bytes *)
-        dwCrc := dwCrc XOR dwWord;
-        FOR nBit := 1 TO 32 DO
-            IF (dwCrc AND 16#00000001) <> 16#00000000 THEN
-                dwCrc := SHR(dwCrc, 1) XOR 16#EDB88320;
-            ELSE
-                dwCrc := SHR(dwCrc, 1);
-            END_IF;
-        END_FOR;
-        nChk := nChk + 1;
-    END_WHILE;
-    IF nError <> 0 THEN
-        nState := 0;
-    ELSIF nChk >= N_VALUES THEN
+IF nState = 4 OR nState = 5 THEN
+{_indent(_crc_loop(idents, stop_tables), 1)}
+    IF nError = 0 AND nChk >= N_VALUES THEN
         IF (dwCrc XOR 16#FFFFFFFF) = {CHECKSUM_NAME} THEN
-            nState := 1;
-            nCycles := 0;
-            nIdx := 0;
+            IF nState = 4 THEN
+                nState := 1;
+            ELSE
+                nState := 6;
+            END_IF;
+            bNewPhase := TRUE;
         ELSE
             nError := 2;
+        END_IF;
+    END_IF;
+    IF nError <> 0 THEN
+        (* a start is refused; a stop ramps down *)
+        IF nState = 4 THEN
             nState := 0;
+        ELSE
+{_indent(_TO_RAMP, 3)}
         END_IF;
     END_IF;
 END_IF;
 
-IF nState = 1 THEN
-    (* time from the call count, so rounding does not accumulate *)
-    rTime_s := DINT_TO_REAL(nCycles) * rCycle_s;
-    nCycles := nCycles + 1;
-    WHILE nIdx < N_LAST AND rTime_s >= DINT_TO_REAL(nIdx + 1) * R_STEP_S DO
-        nIdx := nIdx + 1;
-    END_WHILE;
-    IF nIdx >= N_LAST THEN
-        (* past the last sample: the final speeds, held without reading the tables again *)
-        nState := 2;
-{per_drive("        {o} := {a}[N_LAST];")}
-    END_IF;
+(* the time since the phase began, from the PLC's clock: fbClock restarts with each
+   phase and runs while the start tables, the stop tables or an abort ramp do *)
+IF bNewPhase THEN
+    fbClock(IN := FALSE);
+    rPrevTime_s := 0.0;
+    bNewPhase := FALSE;
 END_IF;
+bTimed := nState = 1 OR nState = 3 OR nState = 6;
+fbClock(IN := bTimed, PT := T_CLOCK_MAX);
+rTime_s := TIME_TO_REAL(fbClock.ET) / TIME_TO_REAL(T#1s);
 
 IF nState = 1 THEN
-    rFrac := (rTime_s - DINT_TO_REAL(nIdx) * R_STEP_S) / R_STEP_S;
-    IF rFrac < 0.0 THEN
-        rFrac := 0.0;
-    ELSIF rFrac > 1.0 THEN
-        rFrac := 1.0;
+    IF rTime_s >= R_START_END_S THEN
+        (* past the last sample: the final speeds, held without reading the tables again *)
+        nState := 2;
+{_indent(per_drive("{o} := {a}[N_LAST];"), 2)}
+    ELSE
+{_indent(_lookup("rTime_s", "N_LAST"), 2)}
+{_indent(per_drive("{o} := " + _interp("{a}") + ";"), 2)}
     END_IF;
-{per_drive("    {o} := {a}[nIdx] + ({a}[nIdx + 1] - {a}[nIdx]) * rFrac;")}
+ELSIF nState = 6 THEN
+    IF rTime_s >= R_STOP_END_S THEN
+        (* the stop tables end at rest *)
+        nState := 0;
+        bStopped := TRUE;
+{_indent(per_drive("{o} := 0.0;"), 2)}
+    ELSE
+{_indent(_stop_step(idents, stop_tables, mirror), 2)}
+    END_IF;
 ELSIF nState = 3 THEN
     (* abort: ramp every reference to 0 at rDecel; without a usable rate, stop at once *)
-    rStepDown := rDecel * rCycle_s;
-    bMoving := FALSE;
-    IF rStepDown > 0.0 THEN
-{per_drive(chr(10).join([
-        "        IF {o} > rStepDown THEN",
-        "            {o} := {o} - rStepDown;",
-        "            bMoving := TRUE;",
-        "        ELSE",
-        "            {o} := 0.0;",
-        "        END_IF;"]))}
+    IF rDecel > 0.0 THEN
+        rStepDown := rDecel * (rTime_s - rPrevTime_s);
     ELSE
-{per_drive("        {o} := 0.0;")}
+        rStepDown := {_REAL_MAX};
     END_IF;
+    rPrevTime_s := rTime_s;
+    bMoving := FALSE;
+{_indent(ramp, 1)}
     IF NOT bMoving THEN
         nState := 0;
     END_IF;
-ELSIF nState <> 2 THEN
-    (* idle or checking: no speed *)
-{per_drive("    {o} := 0.0;")}
+ELSIF nState = 0 OR nState = 4 THEN
+    (* idle or checking before a start: no speed *)
+{_indent(per_drive("{o} := 0.0;"), 1)}
 END_IF;
+(* holding (2) and the check before a stop (5) keep the references as they are *)
 bBusy := nState = 1;
 bDone := nState = 2;
-bChecking := nState = 4;
+bStopping := nState = 5 OR nState = 6;
+bChecking := nState = 4 OR nState = 5;
 """
 
 
+def mirror_groups(sampled: SampledSchedule) -> list[tuple[float, list[int]]]:
+    """The drives (indices into the tables) by their Ts, for a stop that reads the start
+    tables backwards: each group's tables are read at Ts - t."""
+    groups: dict[float, list[int]] = {}
+    for k, t in enumerate(sampled.tables):
+        groups.setdefault(t.drive.Ts_s, []).append(k)
+    return list(groups.items())
+
+
 def function_block(sampled: SampledSchedule, name: str = FB_NAME) -> FunctionBlock:
-    """The block for ``sampled``: declarations and body, ready to render."""
+    """The block for ``sampled`` (its start tables, and its stop tables when it has
+    them): declarations and body, ready to render."""
     idents = iec_identifiers([t.name for t in sampled.tables])
     unit = sampled.unit
-    n = sampled.n_steps
+    stop = sampled.stop
+    n_drives = len(sampled.tables)
+    n_start = n_drives * (sampled.n_steps + 1)
+    n_values = n_start + (n_drives * (stop.n_steps + 1) if stop is not None else 0)
     inputs = [
-        Var("bStart", "BOOL", comment="rising edge: run the tables from t = 0"),
+        Var("bStart", "BOOL", comment="rising edge while idle (bAbort and bStop FALSE): "
+            "check the tables, then run the start tables from t = 0"),
+        Var("bStop", "BOOL", comment="rising edge while starting or holding: check the "
+            "tables, then run the stop tables down to 0; TRUE keeps the block from starting"),
         Var("bAbort", "BOOL", comment="TRUE: ramp all references to 0 at rDecel (latched)"),
-        Var("rCycle_s", "REAL", "0.01", "task cycle time, s"),
         Var("rDecel", "REAL", real_literal(sampled.default_decel()),
             f"abort deceleration, {unit} per s"),
         Var("nCheckPerCall", "DINT", "1000",
-            "table values checked per call before a start (all at once if not positive)"),
+            "table values checked per call before a start or stop (all at once if not "
+            "positive)"),
     ]
     outputs = [Var(i, "REAL",
                    comment=comment_text(f"speed reference of drive '{t.name}', {unit}"))
                for t, i in zip(sampled.tables, idents)]
     outputs += [
-        Var("bBusy", "BOOL", comment="running the tables"),
-        Var("bDone", "BOOL", comment="tables finished, holding the final speeds"),
-        Var("bAborted", "BOOL", comment="aborted: ramping down or stopped"),
-        Var("bChecking", "BOOL", comment="checking the tables before a start"),
-        Var("nError", "INT", "0", "why the last start was refused or ended: 0 none, 1 "
-            f"{FLAG_NAME} not set, 2 checksum differs from {CHECKSUM_NAME}, 3 a table "
-            f"value not finite, 4 {FLAG_NAME} cleared while running (ramped down)"),
-        Var("rTime_s", "REAL", comment="time since the start, s"),
+        Var("bBusy", "BOOL", comment="running the start tables"),
+        Var("bDone", "BOOL", comment="start tables finished, holding the final speeds"),
+        Var("bStopping", "BOOL", comment="stopping: checking the tables or running the stop "
+            "tables"),
+        Var("bStopped", "BOOL", comment="the stop ran to its end (TRUE until the next start)"),
+        Var("bAborted", "BOOL", comment="aborted: ramping down or stopped (TRUE until the "
+            "next start)"),
+        Var("bChecking", "BOOL", comment="checking the tables before a start or a stop"),
+        Var("nError", "INT", "0", "why the last start was refused or the last start or stop "
+            f"ended early: 0 none, 1 {FLAG_NAME} not set, 2 checksum differs from "
+            f"{CHECKSUM_NAME}, 3 a table value not finite, 4 {FLAG_NAME} cleared while "
+            "running the tables; a stop with 1, 2 or 3, and 4, ramps down at rDecel"),
+        Var("rTime_s", "REAL", comment="time since the start, the stop or the abort ramp "
+            "began, s (0 while idle or holding)"),
     ]
     constants = [
-        Var("N_LAST", "DINT", str(n), "index of the last sample"),
-        Var("N_VALUES", "DINT", str(len(sampled.tables) * (n + 1)), "values in all tables"),
-        Var("R_STEP_S", "REAL", real_literal(sampled.dt_s), "sample step, s"),
+        Var("N_LAST", "DINT", str(sampled.n_steps), "index of the start tables' last sample"),
     ]
-    tables = [Var(TABLE_PREFIX + i, "ARRAY",
-                  comment=comment_text(f"drive '{t.name}' speed table, {unit}"),
-                  values=tuple(real_literal(v, as_real=True) for v in t.values))
-              for t, i in zip(sampled.tables, idents)]
-    crc = tables_crc32([t.values for t in sampled.tables])
+    if stop is not None:
+        constants += [
+            Var("N_STOP_LAST", "DINT", str(stop.n_steps), "index of the stop tables' last "
+                "sample"),
+            Var("N_START_VALUES", "DINT", str(n_start), "values in the start tables"),
+        ]
+    stop_end = stop.end_s if stop is not None else sampled.schedule.duration_s
+    constants += [
+        Var("N_VALUES", "DINT", str(n_values), "values in all tables"),
+        Var("R_STEP_S", "REAL", real_literal(sampled.dt_s), "sample step, s"),
+        Var("R_START_END_S", "REAL", real_literal(sampled.end_s), "time of the start "
+            "tables' last sample, s"),
+        Var("R_STOP_END_S", "REAL", real_literal(stop_end),
+            "time the stop ends, s" + ("" if stop is not None else
+                                       " (the longest Ts: the start mirrored)")),
+        Var("T_CLOCK_MAX", "TIME", CLOCK_MAX, "fbClock's PT, longer than any table"),
+    ]
+
+    def table_vars(tables, prefix, what):
+        return [Var(prefix + i, "ARRAY",
+                    comment=comment_text(f"drive '{t.name}' {what} table, {unit}"),
+                    values=tuple(real_literal(v, as_real=True) for v in t.values))
+                for t, i in zip(tables, idents)]
+
+    tables = table_vars(sampled.tables, TABLE_PREFIX, "start")
+    if stop is not None:
+        tables += table_vars(stop.tables, STOP_TABLE_PREFIX, "stop")
+    crc = tables_crc32([t.values for t in sampled.handover_tables])
     handover = [
         Var(FLAG_NAME, "BOOL", "TRUE", "the tables are complete (seqopt push clears it "
             "first and sets it last)"),
-        Var(CHECKSUM_NAME, "DWORD", f"16#{crc:08X}", "CRC-32 of the tables' REAL values "
-            "(seqopt push writes it after the tables)"),
+        Var(CHECKSUM_NAME, "DWORD", f"16#{crc:08X}", "CRC-32 of all tables' REAL values, "
+            "start then stop (seqopt push writes it after the tables)"),
     ]
     state = [
         Var("bStartPrev", "BOOL", comment="bStart in the previous call"),
-        Var("nState", "INT", "0", "0 idle, 1 running, 2 holding, 3 aborting"),
-        Var("nCycles", "DINT", "0", "calls since the start"),
+        Var("bStopPrev", "BOOL", comment="bStop in the previous call"),
+        Var("bStartEdge", "BOOL", comment="bStart rose in this call"),
+        Var("bStopEdge", "BOOL", comment="bStop rose in this call"),
+        Var("nState", "INT", "0", "0 idle, 1 starting, 2 holding, 3 aborting, 4 checking "
+            "before a start, 5 checking before a stop, 6 stopping"),
+        Var("bNewPhase", "BOOL", comment="a timed phase begins: restart fbClock"),
+        Var("bTimed", "BOOL", comment="the phase runs on fbClock"),
+        Var("fbClock", "TON", comment="the time since the phase began, from the PLC's clock"),
+        Var("rPrevTime_s", "REAL", comment="rTime_s in the previous call of the abort ramp, s"),
         Var("nIdx", "DINT", "0", "table interval in use"),
+        Var("rPos", "REAL", comment="position in the table, in samples"),
         Var("rFrac", "REAL", comment="position inside the interval, 0..1"),
-        Var("rStepDown", "REAL", comment="abort ramp per call"),
+    ]
+    if stop is None:
+        state.append(Var("rRead", "REAL", comment="time at which the stop reads a start "
+                         "table, s"))
+    state += [
+        Var("rStepDown", "REAL", comment="abort ramp in this call"),
         Var("bMoving", "BOOL", comment="a reference is still above 0"),
         Var("nChk", "DINT", "0", "table values checked so far"),
         Var("nChkEnd", "DINT", "0", "values checked by the end of this call"),
@@ -470,29 +701,29 @@ def function_block(sampled: SampledSchedule, name: str = FB_NAME) -> FunctionBlo
     return FunctionBlock(name=name, header=header_lines(sampled, idents, name), inputs=inputs,
                          outputs=outputs, constants=constants,
                          locals=tables + handover + state,
-                         body=_body(idents))
+                         body=_body(idents, stop is not None, mirror_groups(sampled)))
 
 
-def _declaration(v: Var, n_last: int) -> str:
+def _declaration(v: Var) -> str:
     """One ``name : TYPE := init; (* comment *)`` line (several for a table)."""
     note = f" (* {v.comment} *)" if v.comment else ""
     if v.type == "ARRAY":
         rows = [", ".join(v.values[i:i + _VALUES_PER_LINE])
                 for i in range(0, len(v.values), _VALUES_PER_LINE)]
         init = ",\n        ".join(rows)
-        return f"   {note}\n    {v.name} : ARRAY[0..{n_last}] OF REAL := [\n        {init}];"
+        return (f"   {note}\n    {v.name} : ARRAY[0..{len(v.values) - 1}] OF REAL := [\n"
+                f"        {init}];")
     init = f" := {v.initial}" if v.initial is not None else ""
     return f"    {v.name} : {v.type}{init};{note}"
 
 
 def render_st(fb: FunctionBlock) -> str:
     """The block as Structured Text source."""
-    n_last = int(next(v.initial for v in fb.constants if v.name == "N_LAST"))
     out = ["(*"] + [f"    {line}" for line in fb.header] + ["*)", f"FUNCTION_BLOCK {fb.name}"]
     for keyword, vars_ in (("VAR_INPUT", fb.inputs), ("VAR_OUTPUT", fb.outputs),
                            ("VAR CONSTANT", fb.constants), ("VAR", fb.locals)):
         out.append(keyword)
-        out += [_declaration(v, n_last) for v in vars_]
+        out += [_declaration(v) for v in vars_]
         out.append("END_VAR")
     out.append(fb.body.rstrip("\n"))
     out.append("END_FUNCTION_BLOCK")
@@ -500,5 +731,5 @@ def render_st(fb: FunctionBlock) -> str:
 
 
 def to_st(sampled: SampledSchedule, name: str = FB_NAME) -> str:
-    """Structured Text of the start block for ``sampled``."""
+    """Structured Text of the block for ``sampled``."""
     return render_st(function_block(sampled, name))

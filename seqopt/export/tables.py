@@ -5,6 +5,13 @@ interpolates linearly between samples (Beckhoff's FB_CTRL_LIN_INTERPOLATION styl
 module turns a :class:`~seqopt.schema.schedule.Schedule` into such tables, evaluating the
 profile itself (:func:`seqopt.physics.profiles.start_speed_m_s`) at every sample.
 
+A start schedule may come with a stop schedule (``kind`` ``stop``): its tables, on the
+same step, in the same unit and for the same drives, are sampled from the stop profile
+(:func:`seqopt.physics.profiles.stop_speed_m_s`, time measured from the stop command) and
+held in :attr:`SampledSchedule.stop`. Each drive's stop must begin at the running speed
+its start ends at. Without one there are no stop tables: the exported block's stop plays
+the start tables mirrored in time, the stop ``seqopt simulate --event stop`` runs.
+
 The step rule, what a PLC engineer expects from a fixed-step table:
 
 * the step must be a positive, finite number of seconds no longer than the schedule;
@@ -13,7 +20,8 @@ The step rule, what a PLC engineer expects from a fixed-step table:
   end. When the step does not divide the duration, the last sample lies up to one step past
   the end: the step stays uniform (the PLC indexes the table by ``t / dt``) and nothing is
   approximated, because every drive holds its running speed after its ``Tf`` <= ``Ts``, so
-  the extra samples are the profile's exact final speed.
+  the extra samples are the profile's exact final speed (for a stop: 0, every drive is at
+  rest from its ``Ts - T0``).
 """
 
 from __future__ import annotations
@@ -24,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from seqopt.errors import InputError
-from seqopt.physics.profiles import start_speed_m_s
+from seqopt.physics.profiles import start_speed_m_s, stop_speed_m_s
 from seqopt.schema.schedule import DriveProfile, Schedule
 
 MAX_SAMPLES = 100_000
@@ -51,7 +59,11 @@ class DriveTable:
 
 @dataclass(frozen=True)
 class SampledSchedule:
-    """A schedule's tables on one shared time base ``t_s = i * dt_s``, i = 0..n_steps."""
+    """A schedule's tables on one shared time base ``t_s = i * dt_s``, i = 0..n_steps.
+
+    For a start, ``stop`` holds the tables of its stop schedule (same step, unit and
+    drives, its own ``n_steps``, time from the stop command), or None when the stop is
+    the start mirrored."""
 
     schedule: Schedule
     source: str
@@ -59,6 +71,14 @@ class SampledSchedule:
     n_steps: int
     unit: str
     tables: list[DriveTable] = field(default_factory=list)
+    stop: SampledSchedule | None = None
+
+    @property
+    def handover_tables(self) -> list[DriveTable]:
+        """Every table the PLC holds, in the order the block's check and a push take them:
+        the start tables, then the stop tables (when there are any), each in drive
+        order."""
+        return list(self.tables) + (list(self.stop.tables) if self.stop is not None else [])
 
     @property
     def t_s(self) -> np.ndarray:
@@ -156,42 +176,110 @@ def unit_factors(drives: list[DriveProfile], unit: str, model=None,
     return {d.name: 60.0 / (2.0 * math.pi * radii[d.name]) for d in drives}
 
 
-def profile_speed(drive: DriveProfile, t_s) -> np.ndarray:
-    """The drive's start-profile speed at ``t_s``, m/s."""
-    return start_speed_m_s(np.asarray(t_s, dtype=float), drive.T0_s, drive.T1_s, drive.T2_s,
-                           drive.Tf_s, drive.creep_speed_m_s, drive.speed_m_s, drive.shape)
+def profile_speed(drive: DriveProfile, t_s, kind: str = "start") -> np.ndarray:
+    """The drive's speed at ``t_s``, m/s: on its start profile, or for ``kind`` ``stop``
+    on the stop profile t_s after the stop command (the start's form at Ts - t_s, see
+    :mod:`seqopt.schema.schedule`)."""
+    t = np.asarray(t_s, dtype=float)
+    args = (drive.T0_s, drive.T1_s, drive.T2_s, drive.Tf_s, drive.creep_speed_m_s,
+            drive.speed_m_s, drive.shape)
+    if kind == "stop":
+        return stop_speed_m_s(t, 0.0, drive.Ts_s, *args)
+    return start_speed_m_s(t, *args)
 
 
-def interpolation_error(drive: DriveProfile, dt_s: float, values_m_s: np.ndarray) -> float:
+def breakpoint_times_s(drive: DriveProfile, kind: str = "start") -> np.ndarray:
+    """Where the drive's profile has its kinks, s: T0, T1, T2, Tf for a start, their
+    mirror images Ts - T for a stop."""
+    bps = np.array([drive.T0_s, drive.T1_s, drive.T2_s, drive.Tf_s])
+    return drive.Ts_s - bps if kind == "stop" else bps
+
+
+def interpolation_error(drive: DriveProfile, dt_s: float, values_m_s: np.ndarray,
+                        kind: str = "start") -> float:
     """Largest ``|table interpolation - profile|``, m/s, checked at every interval's quarter
     points and at the profile's breakpoints (where a kink between samples errs most)."""
     n = len(values_m_s) - 1
     t_grid = np.arange(n + 1) * dt_s
     probes = (np.arange(n)[:, None] + np.array([0.25, 0.5, 0.75])[None, :]).ravel() * dt_s
-    kinks = np.array([drive.T0_s, drive.T1_s, drive.T2_s, drive.Tf_s])
+    kinks = breakpoint_times_s(drive, kind)
     probes = np.concatenate([probes, kinks[kinks <= t_grid[-1]]])
     table = np.interp(probes, t_grid, values_m_s)
-    return float(np.max(np.abs(table - profile_speed(drive, probes))))
+    return float(np.max(np.abs(table - profile_speed(drive, probes, kind))))
+
+
+def stop_drives(start: list[DriveProfile], stop: Schedule, whole_start: Schedule,
+                source: str = "") -> list[DriveProfile]:
+    """The stop schedule's profiles of the ``start`` drives, in their order.
+
+    InputError (``source`` the stop file) when ``stop`` is not of kind ``stop``, names a
+    drive the start schedule does not have, lacks a profile for one of ``start``, or
+    stops a drive from another speed than its start's running speed (the reference would
+    jump at the stop command)."""
+    if stop.kind != "stop":
+        raise InputError(source, "kind", f"the stop schedule is of kind '{stop.kind}'; the "
+                                         f"stop tables come from a schedule of kind 'stop' "
+                                         f"(without one the stop is the start mirrored)")
+    known = {d.name for d in whole_start.drives}
+    by_name = {}
+    for i, d in enumerate(stop.drives):
+        if d.name not in known:
+            raise InputError(source, f"drives[{i}].name",
+                             f"unknown drive '{d.name}' (the start schedule has "
+                             f"{', '.join(d.name for d in whole_start.drives)})")
+        by_name[d.name] = (i, d)
+    picked = []
+    for d in start:
+        if d.name not in by_name:
+            raise InputError(source, "drives", f"no stop profile for drive '{d.name}'")
+        i, s = by_name[d.name]
+        if abs(s.speed_m_s - d.speed_m_s) > 1e-9 * d.speed_m_s:
+            raise InputError(source, f"drives[{i}].speed_m_s",
+                             f"drive '{d.name}' stops from {s.speed_m_s:g} m/s but its start "
+                             f"ends at {d.speed_m_s:g} m/s; a stop begins at the running "
+                             f"speed")
+        picked.append(s)
+    return picked
+
+
+def _tables(drives: list[DriveProfile], n: int, dt_s: float, factors: dict[str, float],
+            kind: str) -> list[DriveTable]:
+    t = np.arange(n + 1) * dt_s
+    tables = []
+    for d in drives:
+        v = profile_speed(d, t, kind)
+        k = factors[d.name]
+        tables.append(DriveTable(drive=d, values=v * k, per_m_s=k,
+                                 max_error=interpolation_error(d, dt_s, v, kind) * k))
+    return tables
 
 
 def sample_schedule(schedule: Schedule, dt_s: float, unit: str = "m/s", model=None,
-                    drives: list[str] | None = None, source: str = "") -> SampledSchedule:
-    """Tables of the chosen drives' speed references at step ``dt_s`` in ``unit``.
+                    drives: list[str] | None = None, source: str = "",
+                    stop: Schedule | None = None, stop_source: str = "") -> SampledSchedule:
+    """Tables of the chosen drives' speed references at step ``dt_s`` in ``unit``, with
+    the tables of their ``stop`` schedule (see the module docstring) when one is given.
 
     Raises :class:`~seqopt.errors.InputError` (one line) for an unknown drive, a step that
-    does not fit the schedule (see the module docstring), or rpm without a model.
+    does not fit the schedule (see the module docstring), rpm without a model, a start
+    schedule that is a stop, or a stop schedule that does not fit the start
+    (:func:`stop_drives`).
     """
+    if schedule.kind != "start":
+        raise InputError(source, "kind", "this is a stop schedule: export the start "
+                                         "schedule, with this one as its stop (--stop)")
     picked = select_drives(schedule, drives, source)
     n = step_count(dt_s, schedule.duration_s, source=source)
     factors = unit_factors(picked, unit, model, source)
     if model is not None:
         schedule.check_speeds(model, source, [d.name for d in picked])
-    t = np.arange(n + 1) * dt_s
-    tables = []
-    for d in picked:
-        v = profile_speed(d, t)
-        k = factors[d.name]
-        tables.append(DriveTable(drive=d, values=v * k, per_m_s=k,
-                                 max_error=interpolation_error(d, dt_s, v) * k))
+    stop_sampled = None
+    if stop is not None:
+        stopping = stop_drives(picked, stop, schedule, stop_source)
+        n_stop = step_count(dt_s, stop.duration_s, source=stop_source)
+        stop_sampled = SampledSchedule(schedule=stop, source=stop_source, dt_s=float(dt_s),
+                                       n_steps=n_stop, unit=unit,
+                                       tables=_tables(stopping, n_stop, dt_s, factors, "stop"))
     return SampledSchedule(schedule=schedule, source=source, dt_s=float(dt_s), n_steps=n,
-                           unit=unit, tables=tables)
+                           unit=unit, tables=_tables(picked, n, dt_s, factors, "start"),
+                           stop=stop_sampled)

@@ -1,8 +1,16 @@
-"""The schedule file (JSON): each drive's start profile as breakpoints (Fig. 6.21).
+"""The schedule file (JSON): each drive's start or stop profile as breakpoints (Fig. 6.21).
 
-    {"model": "...", "strategy": "...", "drives": [
+    {"model": "...", "strategy": "...", "kind": "start", "drives": [
         {"name": "D1", "T0_s": 0, "T1_s": 2, "T2_s": 4, "Tf_s": 20, "Ts_s": 20,
          "creep_speed_m_s": 0.5, "speed_m_s": 5, "shape": "harrison"}, ...]}
+
+``kind`` is ``start`` (the default) or ``stop``. A start's breakpoints are measured from
+the start command (:func:`seqopt.physics.profiles.start_speed_m_s`). A stop's are the
+start's form mirrored in time and measured from the stop command: its speed t after the
+command is the start profile's at Ts - t (:func:`seqopt.physics.profiles.stop_speed_m_s`
+with the stop at 0 and lasting Ts), so the drive runs at ``speed_m_s`` until Ts - Tf,
+follows the S-curve down to the creep speed until Ts - T2, creeps until Ts - T1 and ramps
+to rest at Ts - T0.
 """
 
 from __future__ import annotations
@@ -72,10 +80,11 @@ class DriveProfile(Strict):
 
 
 class Schedule(Strict):
-    """A start schedule: one profile per drive."""
+    """A start or a stop schedule (``kind``, see the module doc): one profile per drive."""
 
     model: Annotated[str, Field(max_length=500)] = ""
     strategy: Annotated[str, Field(max_length=100)] = "custom"
+    kind: Literal["start", "stop"] = "start"
     drives: Annotated[list[DriveProfile], Field(min_length=1, max_length=100)]
     objective_value: float | None = None
     delays_s: list[float] | None = None
