@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from seqopt.errors import InputError
 from seqopt.io import json_bytes, write_set
 from seqopt.optimise.solve import OptimisationResult
 from seqopt.schema.problem import LoadedProblem
@@ -66,7 +67,12 @@ def write_outputs(lp: LoadedProblem, res: OptimisationResult, out_dir, *, elemen
     :func:`seqopt.io.write_set`); returns their paths."""
     from seqopt.report import render_report, run_comparison, strategy_schedules
 
-    schedules, delays, source, notes = strategy_schedules(lp, elements=elements)
+    try:
+        schedules, delays, source, notes = strategy_schedules(lp, elements=elements)
+    except InputError as exc:  # drives too close for the wave delays on this mesh
+        schedules, delays, source, notes = strategy_schedules(lp, ["concurrent"],
+                                                              elements=elements)
+        notes = [*notes, f"the sequenced strategies are left out: {exc.reason}"]
     schedules = {**schedules, "optimised": res.schedule}
     comp = run_comparison(lp, schedules, elements=elements, progress=progress, delays=delays,
                           delays_source=source, notes=notes)
