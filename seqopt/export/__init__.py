@@ -1,8 +1,10 @@
 """PLC export: a schedule's speed profiles as tables a controller can run.
 
-:mod:`~seqopt.export.tables` samples the profiles at a fixed step; the writers render them
-as CSV, IEC 61131-3 Structured Text, a PLCopen TC6 XML project or JSON, and
-:mod:`~seqopt.export.push` writes them to a running controller over OPC UA.
+:mod:`~seqopt.export.tables` samples the profiles at a fixed step, a start schedule's and,
+when one is given, its stop schedule's; the writers render them as CSV, IEC 61131-3
+Structured Text (a function block that runs the start and the stop), a PLCopen TC6 XML
+project or JSON, and :mod:`~seqopt.export.push` writes them to a running controller over
+OPC UA.
 """
 
 from seqopt.export.csv import to_csv

@@ -602,7 +602,8 @@ def function_block(sampled: SampledSchedule, name: str = FB_NAME) -> FunctionBlo
             "check the tables, then run the start tables from t = 0"),
         Var("bStop", "BOOL", comment="rising edge while starting or holding: check the "
             "tables, then run the stop tables down to 0; TRUE keeps the block from starting"),
-        Var("bAbort", "BOOL", comment="TRUE: ramp all references to 0 at rDecel (latched)"),
+        Var("bAbort", "BOOL", comment="TRUE: ramp every reference from where it is to 0 at "
+            "rDecel; once begun, the ramp runs to 0"),
         Var("rDecel", "REAL", real_literal(sampled.default_decel()),
             f"abort deceleration, {unit} per s"),
         Var("nCheckPerCall", "DINT", "1000",

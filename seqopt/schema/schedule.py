@@ -84,7 +84,10 @@ class Schedule(Strict):
 
     model: Annotated[str, Field(max_length=500)] = ""
     strategy: Annotated[str, Field(max_length=100)] = "custom"
-    kind: Literal["start", "stop"] = "start"
+    kind: Annotated[Literal["start", "stop"], Field(
+        description="`start`: breakpoints from the start command; `stop`: the start's form "
+                    "mirrored, from the stop command (the speed t after it is the start "
+                    "profile's at Ts - t)")] = "start"
     drives: Annotated[list[DriveProfile], Field(min_length=1, max_length=100)]
     objective_value: float | None = None
     delays_s: list[float] | None = None
