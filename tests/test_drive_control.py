@@ -353,7 +353,12 @@ def test_default_gains_follow_the_share_of_the_loop_mass():
 
     model = _pouch_controlled(4.0)
     order = model.drives_in_running_order()
-    total = loop_moving_mass_kg(model, build_mesh(model, "full", 200))
+    total = loop_moving_mass_kg(model)
+    mesh = build_mesh(model, "full", 200)  # the same mass element by element (the
+    # pouch's terminal pulleys have no inertia)
+    assert total == pytest.approx(float(mesh.moving_kg_per_m.sum()) * mesh.element_length_m
+                                  + sum(d.reduced_mass_at_belt_kg for d in model.drives),
+                                  rel=1e-12)
     plan = control_plan(model, order, total)
     kp, ki = dc.pi_gains(4.0, 1.0, total / 5.0)
     assert plan.kp_N_s_per_m == pytest.approx(np.full(5, kp))

@@ -79,23 +79,25 @@ class ControlPlan:
         return [j for j, mk in enumerate(self.slave_master) if mk == k]
 
 
-def loop_moving_mass_kg(model, mesh_full) -> float:
-    """Moving mass of the whole loop at the design load, at the belt line, kg: belt, load
-    and idlers (``mesh_full``, the loop meshed for loading ``full``), the terminal pulleys
-    and the drives (eq 4.59)."""
-    belt = float(np.sum(mesh_full.moving_kg_per_m) * mesh_full.element_length_m)
+def loop_moving_mass_kg(model) -> float:
+    """Moving mass of the whole loop at the design load, at the belt line, kg: the belt
+    round the loop, the design load on the whole carry side, the idlers' reduced mass
+    (eq 4.59) on each side, the terminal pulleys and the drives."""
+    belt = model.belt.mass_kg_per_m * model.loop_length_m
+    load = model.design_load_kg_per_m * model.carry_side.length_m
+    idlers = sum(s.idlers.reduced_mass_kg_per_m * s.length_m
+                 for s in (model.carry_side, model.return_side))
     pulleys = sum(p.inertia_kg_m2 / (0.5 * p.diameter_m) ** 2 for p in (model.head, model.tail))
-    return belt + pulleys + sum(d.reduced_mass_at_belt_kg for d in model.drives)
+    return belt + load + idlers + pulleys + sum(d.reduced_mass_at_belt_kg for d in model.drives)
 
 
 def control_plan(model, order, loop_mass_kg=None) -> ControlPlan:
     """The control plan of the drives ``order`` (running order) of ``model``.
 
-    ``loop_mass_kg`` (a number, or a callable giving it) is the loop's moving mass that
-    the bandwidth of a speed loop without ``tuning_mass_kg`` is tuned for, shared by
-    rating: ``M_k = M_loop F_rated,k / sum_j F_rated,j``; it is asked for only then. Left
-    None, such a loop's gains are NaN: the load sharing (:func:`shared_forces_N`) needs
-    none.
+    ``loop_mass_kg`` is the loop's moving mass (:func:`loop_moving_mass_kg`) that the
+    bandwidth of a speed loop without ``tuning_mass_kg`` is tuned for, shared by rating:
+    ``M_k = M_loop F_rated,k / sum_j F_rated,j``. Left None, such a loop's gains are NaN:
+    the load sharing (:func:`shared_forces_N`) needs none.
     """
     names = [d.name for d in order]
     rated = np.array([d.rated_traction_at_belt_N or np.inf for d in order])
@@ -108,11 +110,9 @@ def control_plan(model, order, loop_mass_kg=None) -> ControlPlan:
             sc = d.speed_control
             if sc.bandwidth_rad_s is not None:
                 mass = sc.tuning_mass_kg
-                if mass is None and loop_mass_kg is None:
-                    mass = np.nan
-                elif mass is None:
-                    total = loop_mass_kg() if callable(loop_mass_kg) else loop_mass_kg
-                    mass = total * rated[k] / finite.sum()
+                if mass is None:
+                    mass = (np.nan if loop_mass_kg is None
+                            else loop_mass_kg * rated[k] / finite.sum())
                 p, i = dc.pi_gains(sc.bandwidth_rad_s, sc.damping_ratio, mass)
             else:
                 p, i = sc.proportional_gain_N_s_per_m, sc.integral_gain_N_per_m
@@ -192,3 +192,51 @@ def shared_forces_N(plan: ControlPlan, total_N: float, what: str) -> np.ndarray:
     lam = brentq(lambda x: forces(sign * x).sum() - total_N, 0.0, hi, xtol=1e-12 * hi,
                  rtol=1e-14)
     return forces(sign * lam)
+
+
+@dataclass(frozen=True)
+class ShareSetting:
+    """The load-sharing settings of one controlled drive, as its drive is set up at
+    commissioning (the PLC export's parameter block).
+
+    A speed loop: its gains (``kp_N_s_per_m``, ``ki_N_per_m``, at the belt line) and
+    ``droop_percent``; a slave: its ``master``, ``ratio`` and ``delay_s``; both their
+    ``torque_limit_fraction`` of the rating ``rated_N``.
+    """
+
+    drive: str
+    control: str
+    rated_N: float
+    torque_limit_fraction: float
+    kp_N_s_per_m: float = 0.0
+    ki_N_per_m: float = 0.0
+    droop_percent: float = 0.0
+    master: str = ""
+    ratio: float = 0.0
+    delay_s: float = 0.0
+
+
+def share_settings(model, names=None) -> tuple[ShareSetting, ...]:
+    """The settings of the speed-controlled and slave drives among ``names`` (default
+    all, in the model's order), with the gains the model's control plan gives them."""
+    order = model.drives_in_running_order()
+    plan = control_plan(model, order, loop_moving_mass_kg(model))
+    loop = {d.name: k for k, d in enumerate(order)}
+    out = []
+    for d in model.drives:
+        if d.control not in CONTROLLED or (names is not None and d.name not in names):
+            continue
+        k = loop[d.name]
+        if d.control == "speed":
+            j = plan.speed.index(k)
+            out.append(ShareSetting(
+                drive=d.name, control="speed", rated_N=float(plan.rated_N[k]),
+                torque_limit_fraction=d.speed_control.torque_limit_fraction,
+                kp_N_s_per_m=float(plan.kp_N_s_per_m[j]), ki_N_per_m=float(plan.ki_N_per_m[j]),
+                droop_percent=d.speed_control.droop_percent))
+        else:
+            out.append(ShareSetting(
+                drive=d.name, control="slave", rated_N=float(plan.rated_N[k]),
+                torque_limit_fraction=d.slave.torque_limit_fraction, master=d.slave.master,
+                ratio=d.slave.ratio, delay_s=d.slave.delay_s))
+    return tuple(out)

@@ -51,7 +51,7 @@ import numpy as np
 from seqopt.model import contact
 from seqopt.model.control import ControlPlan, control_plan, limited_N, loop_moving_mass_kg
 from seqopt.model.drag import running_drag_N_per_m
-from seqopt.model.mesh import Mesh, build_mesh, lump_to_nodes
+from seqopt.model.mesh import Mesh, lump_to_nodes
 from seqopt.model.rest import node_gravity_N, rest_tensions_N
 from seqopt.physics import _math as m
 from seqopt.physics import belt as bp
@@ -531,8 +531,7 @@ def build_dynamics(mesh: Mesh, shapes: tuple[str, ...] | None = None,
         rated.append(r)
     rated = np.array(rated)
     gain = np.array([d.speed_gain_N_s_per_m or 10.0 * r for d, r in zip(order, rated)])
-    plan = control_plan(model, order, loop_mass_kg=lambda: loop_moving_mass_kg(
-        model, build_mesh(model, "full", n)))
+    plan = control_plan(model, order, loop_moving_mass_kg(model))
 
     tk = model.takeup
     R = 0.5 * tk.pulley_diameter_m
