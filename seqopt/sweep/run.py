@@ -19,7 +19,7 @@ import os
 import signal
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from seqopt.errors import InputError
@@ -101,7 +101,6 @@ class SweepOutcome:
     resumed: int
     wall_time_s: float
     workers: int
-    notes: list[str] = field(default_factory=list)
 
 
 class SweepInterrupted(Exception):
@@ -248,7 +247,8 @@ def run_sweep(loaded: LoadedSweep, out_dir, *, scheduler: str | None = None,
                     from seqopt.errors import ComputationError
 
                     raise ComputationError(f"the schedule of the robustness sweep could not "
-                                           f"be made: {schedule_rec['error']}")
+                                           f"be made: {schedule_rec['error']} (run again "
+                                           f"with --retry-failed to try again)")
                 sched_doc = schedule_rec["schedule"] if robust else None
                 futures = {}
                 for i in todo:
