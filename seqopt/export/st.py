@@ -588,6 +588,34 @@ def mirror_groups(sampled: SampledSchedule) -> list[tuple[float, list[int]]]:
     return list(groups.items())
 
 
+def sharing_constants(sampled: SampledSchedule, idents: list[str]) -> list[Var]:
+    """The parameter block of the exported drives' load sharing (``sampled.sharing``, from
+    the model): per speed-controlled drive its gains at the belt line and droop, per slave
+    its ratio and lag, each its torque limit, for the PLC program to set in the drives."""
+    ident = {t.name: i for t, i in zip(sampled.tables, idents)}
+    out = []
+    for s in sampled.sharing:
+        i, who = ident[s.drive], f"drive '{s.drive}' ({s.control})"
+        out.append(Var(f"R_TORQUE_LIMIT_{i}", "REAL", real_literal(s.torque_limit_fraction),
+                       comment_text(f"{who}: torque limit, fraction of its rated "
+                                    f"{s.rated_N:g} N")))
+        if s.control == "speed":
+            out += [Var(f"R_KP_{i}", "REAL", real_literal(s.kp_N_s_per_m),
+                        comment_text(f"{who}: speed loop's proportional gain, N s/m")),
+                    Var(f"R_KI_{i}", "REAL", real_literal(s.ki_N_per_m),
+                        comment_text(f"{who}: speed loop's integral gain, N/m")),
+                    Var(f"R_DROOP_PERCENT_{i}", "REAL", real_literal(s.droop_percent),
+                        comment_text(f"{who}: droop, % of the running speed at rated "
+                                     f"traction"))]
+        else:
+            out += [Var(f"R_RATIO_{i}", "REAL", real_literal(s.ratio),
+                        comment_text(f"{who}: follows drive '{s.master}', its torque per "
+                                     f"unit of its rating over the master's")),
+                    Var(f"R_DELAY_S_{i}", "REAL", real_literal(s.delay_s),
+                        comment_text(f"{who}: lag of the torque following, s"))]
+    return out
+
+
 def function_block(sampled: SampledSchedule, name: str = FB_NAME) -> FunctionBlock:
     """The block for ``sampled`` (its start tables, and its stop tables when it has
     them): declarations and body, ready to render."""
@@ -649,6 +677,7 @@ def function_block(sampled: SampledSchedule, name: str = FB_NAME) -> FunctionBlo
                                        " (the longest Ts: the start mirrored)")),
         Var("T_CLOCK_MAX", "TIME", CLOCK_MAX, "fbClock's PT, longer than any table"),
     ]
+    constants += sharing_constants(sampled, idents)
 
     def table_vars(tables, prefix, what):
         return [Var(prefix + i, "ARRAY",
