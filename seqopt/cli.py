@@ -288,7 +288,9 @@ def _add_table_args(p):
     p.add_argument("--units", choices=("m/s", "percent", "rpm"), default="m/s",
                    help="speed unit: m/s, percent of each drive's running speed, or rpm of "
                         "the drive pulley/wheel (needs --model)")
-    p.add_argument("--model", default=None, help="model file or name (for --units rpm)")
+    p.add_argument("--model", default=None,
+                   help="model file or name (for --units rpm; st and plcopen then also "
+                        "carry its controlled drives' share settings)")
     p.add_argument("--drives", default=None,
                    help="comma-separated drives to export, in this order (default all)")
     p.add_argument("--stop", default=None,
