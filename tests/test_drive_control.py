@@ -404,3 +404,36 @@ def test_plc_export_carries_the_share_settings(tmp_path):
     pouch = load_model("robinson2016_pouch_1km")
     assert "R_KP_" not in render(sample_schedule(concurrent_schedule(pouch), 1.0,
                                                  model=pouch), "st")
+
+
+# --------------------------------------------------------------------------- downhill
+def _downhill_velocity_held():
+    data = read_toml(resolve_path("example_downhill_controlled", "models"))
+    for d in data["drives"]:
+        d["control"] = "velocity"
+        d.pop("slave", None)
+        d.pop("speed_control", None)
+    return validate(ConveyorModel, data, "downhill, velocity-held")
+
+
+def test_downhill_shares_keep_the_belt_tight_where_velocity_held_drives_cannot():
+    """The three-drive downhill route, loaded: velocity-held, the drive beside the
+    take-up holds the whole 164 kN at rest (the belt would hang at -116 kN) and the
+    tail brakes only 61 % in running (2 kN onto the head, under the 17.8 kN the sag
+    limit needs); with the tail as master and the head drives its slaves at 0.3, the tail
+    brakes 1 / (1 + 2 x 0.3 x 90/250) = 82 % at rest and running, every limit holds, and
+    the simulated start stays tight."""
+    held = static_state(_downhill_velocity_held(), "full")
+    assert held.rest_tension_N.min() < -100e3
+    assert held.min_tension_N < 0.2 * held.sag_limit_N.max()
+    model = load_model("example_downhill_controlled")
+    ctrl = static_state(model, "full")
+    assert all(v.ok for v in ctrl.verdicts)
+    assert ctrl.rest_tension_N.min() > 20e3 and ctrl.min_tension_N > ctrl.sag_limit_N.max()
+    tail = next(d for d in ctrl.drives if d.name == "tail")
+    assert tail.share == pytest.approx(1.0 / (1.0 + 2 * 0.3 * 90.0 / 250.0), rel=1e-9)
+    assert tail.rest_holding_N / sum(d.rest_holding_N for d in ctrl.drives) == pytest.approx(
+        tail.share, rel=1e-9)
+    run = simulate(model, concurrent_schedule(model), "full", settle_s=10.0).metrics()
+    assert not run["slack"]["occurred"]
+    assert run["belt"]["min_tension_N"] > 20e3
