@@ -17,11 +17,11 @@ from seqopt.simulate import compile_model
 
 DATA = Path(__file__).parent / "data"
 ROUTES = ["small_overland_hill", "small_downhill_regenerative", "small_booster_tripper"]
+FULL_SIZE = ["example_overland_hill_3drive", "example_downhill_regenerative",
+             "example_booster_tripper"]
 
 
-@pytest.mark.parametrize("route", ROUTES)
-def test_route_converges_verifies_and_improves(route):
-    lp = load_problem(DATA / f"{route}_problem.toml")
+def _converges_verifies_and_improves(lp):
     assert len(lp.problem.loading) == 2
     res = optimise(lp)
     v = res.verification
@@ -37,8 +37,19 @@ def test_route_converges_verifies_and_improves(route):
     assert found <= warm * (1 + lp.problem.solver.peak_agreement)
 
 
-@pytest.mark.parametrize("route", ["example_overland_hill_3drive", "example_downhill_regenerative",
-                                   "example_booster_tripper"])
+@pytest.mark.parametrize("route", ROUTES)
+def test_route_converges_verifies_and_improves(route):
+    _converges_verifies_and_improves(load_problem(DATA / f"{route}_problem.toml"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("route", FULL_SIZE)
+def test_full_size_route_converges_verifies_and_improves(route):
+    """The full-size example problems on their own meshes (about 2 min each)."""
+    _converges_verifies_and_improves(load_problem(route))
+
+
+@pytest.mark.parametrize("route", FULL_SIZE)
 def test_full_size_example_problems_load(route):
     lp = load_problem(route)
     assert lp.model.meta.name and len(lp.model.drives) >= 2

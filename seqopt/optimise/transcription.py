@@ -25,6 +25,12 @@ are the profile's, so equal displacement is exact. The path limits of
 at ``limit_points`` extra points inside every interval (the polynomials evaluated there,
 no new variables), and at the start of every phase, where a drive's acceleration jumps.
 
+Sparsity: a decision that enters the rows of every point (a phase boundary, an elastic
+slack, a peak) has a copy per interval, tied to it by one equality row, and each point's
+rows use its own interval's copy; so no decision is a dense column of the constraints'
+Jacobian or a dense row of the Hessian, and the KKT matrix keeps the banded structure in
+time of collocation.
+
 Scaling: free displacements and speeds are collocated relative to a numeric frame (the
 drives' mean motion under the warm start at each point), in metres and m/s, because the
 forces come from millimetres between neighbours; element forces relative to the reference
