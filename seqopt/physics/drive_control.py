@@ -24,7 +24,7 @@ with w_n = sqrt(K_i / M) and zeta = K_p / (2 sqrt(K_i M)). Its -3 dB bandwidth i
 
     w_b = w_n sqrt(1 + 2 zeta^2 + sqrt((1 + 2 zeta^2)^2 + 1))                 (2)
 
-(|G(j w_b)|^2 = 1/2 solved for w_b), and its response to a unit step of reference is
+(``|G(j w_b)|^2 = 1/2`` solved for w_b), and its response to a unit step of reference is
 
     y(t) = 1 - exp(-zeta w_n t) (cos(w_d t) - zeta w_n sin(w_d t) / w_d)      (3)
 
