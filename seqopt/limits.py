@@ -22,6 +22,16 @@ Limits (problem file, ``[limits]``):
   drive's constant caps, the optimiser imposes the least; all are checked);
 * ``traction_reversal``: no drive's traction below ``min_traction_fraction`` of its
   running traction (the statics' steady traction, :func:`running_traction_N`).
+
+Limits on each drive's profile rather than on the belt's signals (:func:`profile_violations`):
+
+* ``max_acceleration``: the profile's peak acceleration (ramp and S-curve) at most
+  ``max_acceleration_m_s2``;
+* ``max_jerk``: the S-curve's peak jerk at most ``max_jerk_m_s3``.
+
+Both are minimum durations of a drive's ramp and S-curve
+(:meth:`LoadedProblem.shortest_s_curve_s`), which the optimiser imposes on its breakpoints
+exactly.
 """
 
 from __future__ import annotations
@@ -33,6 +43,7 @@ from typing import Callable
 import numpy as np
 
 from seqopt.model import contact
+from seqopt.physics import profiles
 from seqopt.physics import traction as tr
 from seqopt.physics.belt import sag_limited_tension_N
 from seqopt.schema.problem import LoadedProblem
@@ -216,7 +227,31 @@ def check_limits(problem: LoadedProblem, result, tolerance: float = 0.0) -> list
             excess_of[key] = float(-margin[r, i])
             worst[key] = Violation(pl.name, where, float(value), float(bound), float(t[i]),
                                    pl.unit)
-    return list(worst.values())
+    return list(worst.values()) + profile_violations(problem, result.schedule, tolerance)
+
+
+def profile_violations(problem: LoadedProblem, schedule, tolerance: float = 0.0
+                       ) -> list[Violation]:
+    """The acceleration and jerk limits that the drives' profiles of ``schedule`` break by
+    more than ``tolerance`` (a fraction of the limit), one per drive and limit, at the
+    instant of the profile's peak."""
+    lim = problem.problem.limits
+    out = []
+    for d in schedule.drives:
+        args = (d.creep_speed_m_s, d.speed_m_s, d.shape)
+        if lim.max_acceleration_m_s2 is not None:
+            ramp = profiles.ramp_acceleration_m_s2(d.T0_s, d.T1_s, d.creep_speed_m_s)
+            s_curve = profiles.peak_s_curve_acceleration_m_s2(d.T2_s, d.Tf_s, *args)
+            if max(ramp, s_curve) > lim.max_acceleration_m_s2 * (1 + tolerance):
+                t = d.T0_s if ramp >= s_curve else 0.5 * (d.T2_s + d.Tf_s)
+                out.append(Violation("max_acceleration", d.name, max(ramp, s_curve),
+                                     lim.max_acceleration_m_s2, t, "m/s^2"))
+        if lim.max_jerk_m_s3 is not None:
+            j = profiles.peak_s_curve_jerk_m_s3(d.T2_s, d.Tf_s, *args)
+            if j > lim.max_jerk_m_s3 * (1 + tolerance):
+                out.append(Violation("max_jerk", d.name, j, lim.max_jerk_m_s3, d.T2_s,
+                                     "m/s^3"))
+    return out
 
 
 def drive_distance_spread(result) -> float:

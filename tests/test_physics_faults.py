@@ -179,13 +179,17 @@ def test_loop_closure_tolerances_are_keywords():
     assert loop_closure_error(carry, lop, length_tolerance_fraction=0.7) is None
 
 
-def test_every_shipped_model_and_problem_still_loads():
+def test_every_shipped_model_problem_and_sweep_still_loads():
     from seqopt.schema.problem import load_problem
+    from seqopt.sweep.load import load_sweep
 
-    files = sorted((ROOT / "models").glob("*.toml")) + sorted(DATA.glob("*.toml"))
+    files = (sorted((ROOT / "models").glob("*.toml")) + sorted(DATA.glob("*.toml"))
+             + sorted((ROOT / "problems").glob("*.toml")))
     assert len(files) >= 10
     for f in files:
-        if "problem" in f.name:
+        if f.name.startswith("sweep") or f.stem.endswith(("_sweep", "_uncertainty", "_robust")):
+            load_sweep(f)
+        elif "problem" in f.name or f.parent.name == "problems":
             load_problem(f)
         else:
             load_model(f)

@@ -436,8 +436,9 @@ class StartNLP:
         Ts = self.Ts
         max_T0 = d.max_T0_s if d.max_T0_s is not None else 0.5 * Ts
         creep = self.vc > 0
-        own_min = {(0, 1): d.min_ramp_s if creep else 0.0, (1, 2): 0.0,
-                   (2, 3): d.min_s_curve_s}
+        # the decision's minimum durations and what the acceleration and jerk limits need
+        own_min = {(0, 1): self.lp.shortest_ramp_s if creep else 0.0, (1, 2): 0.0,
+                   (2, 3): self.lp.shortest_s_curve_s(self.shape)}
         groups = self.mesh.groups
         G = [self.T_sym[p] for p in range(len(groups))]
         own_pairs = [((k, j), (k, j + 1)) for k in range(self.K) for j in range(3)]

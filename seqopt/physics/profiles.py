@@ -48,6 +48,72 @@ def s_curve_rate(tau, shape: str = "harrison"):
     raise ValueError(f"unknown S-curve shape '{shape}' (one of {', '.join(SHAPES)})")
 
 
+def s_curve_peak_rate(shape: str = "harrison") -> float:
+    """Largest d(fraction)/d(tau) of :func:`s_curve_fraction`, -: Harrison pi/2 and Nordell
+    2 (both at tau = 1/2), linear 1. The S-curve's peak acceleration is this times
+    (v - v_c) / (Tf - T2)."""
+    peaks = {"harrison": 0.5 * 3.141592653589793, "nordell": 2.0, "linear": 1.0}
+    if shape not in peaks:
+        raise ValueError(f"unknown S-curve shape '{shape}' (one of {', '.join(SHAPES)})")
+    return peaks[shape]
+
+
+def s_curve_peak_jerk_rate(shape: str = "harrison") -> float:
+    """Largest magnitude of d^2(fraction)/d(tau)^2 of :func:`s_curve_fraction`, -:
+    Harrison pi^2/2 (at tau = 0 and 1), Nordell 4 (throughout); the linear shape steps its
+    acceleration, so its jerk is unbounded (inf). The S-curve's peak jerk is this times
+    (v - v_c) / (Tf - T2)^2."""
+    peaks = {"harrison": 0.5 * 3.141592653589793**2, "nordell": 4.0, "linear": float("inf")}
+    if shape not in peaks:
+        raise ValueError(f"unknown S-curve shape '{shape}' (one of {', '.join(SHAPES)})")
+    return peaks[shape]
+
+
+def ramp_acceleration_m_s2(T0_s, T1_s, creep_speed_m_s) -> float:
+    """Acceleration of the linear ramp to the creep speed, v_c / (T1 - T0), m/s^2 (0
+    without a creep speed)."""
+    return creep_speed_m_s / max(T1_s - T0_s, _EPS_S) if creep_speed_m_s > 0 else 0.0
+
+
+def peak_s_curve_acceleration_m_s2(T2_s, Tf_s, creep_speed_m_s, speed_m_s,
+                                   shape="harrison") -> float:
+    """Highest acceleration of the profile's S-curve, (v - v_c) r / (Tf - T2) with r the
+    shape's :func:`s_curve_peak_rate`, m/s^2; at mid-curve for Harrison and Nordell."""
+    return (speed_m_s - creep_speed_m_s) * s_curve_peak_rate(shape) / max(Tf_s - T2_s, _EPS_S)
+
+
+def peak_s_curve_jerk_m_s3(T2_s, Tf_s, creep_speed_m_s, speed_m_s, shape="harrison") -> float:
+    """Highest jerk of the profile's S-curve, m/s^3 (:func:`s_curve_peak_jerk_rate`). The
+    linear ramp to the creep speed steps its acceleration by the profile's definition
+    (Fig. 6.21) and is not included."""
+    return ((speed_m_s - creep_speed_m_s) * s_curve_peak_jerk_rate(shape)
+            / max(Tf_s - T2_s, _EPS_S) ** 2)
+
+
+def shortest_ramp_s(creep_speed_m_s: float, max_acceleration_m_s2: float | None) -> float:
+    """Shortest ramp to the creep speed within an acceleration limit, s: v_c / a_max (0
+    without a limit)."""
+    if max_acceleration_m_s2 is None or creep_speed_m_s <= 0:
+        return 0.0
+    return creep_speed_m_s / max_acceleration_m_s2
+
+
+def shortest_s_curve_s(creep_speed_m_s: float, speed_m_s: float, shape: str,
+                       max_acceleration_m_s2: float | None = None,
+                       max_jerk_m_s3: float | None = None) -> float:
+    """Shortest S-curve from v_c to v within an acceleration and a jerk limit, s: the peak
+    acceleration (v - v_c) r / d <= a_max and the peak jerk (v - v_c) j / d^2 <= j_max
+    give d >= (v - v_c) r / a_max and d >= sqrt((v - v_c) j / j_max), with r and j the
+    shape's :func:`s_curve_peak_rate` and :func:`s_curve_peak_jerk_rate`."""
+    dv = speed_m_s - creep_speed_m_s
+    d = 0.0
+    if max_acceleration_m_s2 is not None:
+        d = max(d, dv * s_curve_peak_rate(shape) / max_acceleration_m_s2)
+    if max_jerk_m_s3 is not None:
+        d = max(d, (dv * s_curve_peak_jerk_rate(shape) / max_jerk_m_s3) ** 0.5)
+    return d
+
+
 def _clip01(x):
     return m.fmin(m.fmax(x, 0.0), 1.0)
 

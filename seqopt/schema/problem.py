@@ -29,6 +29,7 @@ from typing import Annotated, Literal
 from pydantic import Field, model_validator
 
 from seqopt.errors import InputError
+from seqopt.physics import profiles
 from seqopt.schema.model import MAX_ELEMENTS, PLC_RESOLUTION_S, ConveyorModel, Strict
 
 
@@ -233,6 +234,49 @@ class LoadedProblem:
             raise InputError(source, "limits.max_tension_N",
                              f"{problem.limits.max_tension_N} N is below the take-up's span "
                              f"tension at rest ({tk.span_tension_at_rest_N:.0f} N): infeasible")
+        self._check_profile_limits()
+
+    def _check_profile_limits(self) -> None:
+        """The acceleration and jerk limits are minimum durations of each drive's ramp and
+        S-curve (:func:`seqopt.physics.profiles.shortest_s_curve_s`): they must fit in the
+        start, and a jerk limit needs an S-curve whose jerk is bounded."""
+        lim, st = self.problem.limits, self.problem.start
+        shapes = self.problem.decision.shapes or [st.shape]
+        if lim.max_jerk_m_s3 is not None and "linear" in shapes:
+            raise InputError(self.source, "limits.max_jerk_m_s3",
+                             "the linear S-curve steps its acceleration, so its jerk is "
+                             "unbounded: use shape harrison or nordell")
+        for shape in shapes:
+            ramp = self.shortest_ramp_s if st.creep_speed_m_s > 0 else 0.0
+            s_curve = self.shortest_s_curve_s(shape)
+            if ramp + s_curve > st.duration_s:
+                field = ("limits.max_jerk_m_s3" if lim.max_jerk_m_s3 is not None and
+                         s_curve > profiles.shortest_s_curve_s(
+                             st.creep_speed_m_s, self.speed_m_s, shape,
+                             lim.max_acceleration_m_s2) + 1e-12
+                         else "limits.max_acceleration_m_s2")
+                raise InputError(self.source, field,
+                                 f"needs a ramp of at least {ramp:.3g} s and a {shape} "
+                                 f"S-curve of at least {s_curve:.3g} s, which do not fit in "
+                                 f"start.duration_s ({st.duration_s} s): infeasible")
+
+    @property
+    def shortest_ramp_s(self) -> float:
+        """Each drive's shortest ramp to the creep speed, s: ``decision.min_ramp_s`` or
+        what ``limits.max_acceleration_m_s2`` needs, whichever is longer."""
+        return max(self.problem.decision.min_ramp_s,
+                   profiles.shortest_ramp_s(self.problem.start.creep_speed_m_s,
+                                            self.problem.limits.max_acceleration_m_s2))
+
+    def shortest_s_curve_s(self, shape: str | None = None) -> float:
+        """Each drive's shortest S-curve of ``shape`` (default the start's), s:
+        ``decision.min_s_curve_s`` or what the acceleration and jerk limits need,
+        whichever is longer."""
+        lim, st = self.problem.limits, self.problem.start
+        return max(self.problem.decision.min_s_curve_s,
+                   profiles.shortest_s_curve_s(st.creep_speed_m_s, self.speed_m_s,
+                                               shape or st.shape, lim.max_acceleration_m_s2,
+                                               lim.max_jerk_m_s3))
 
     @property
     def speed_m_s(self) -> float:

@@ -287,8 +287,12 @@ MEANINGS: dict[str, str] = {
     "Limits.min_traction_fraction": "Least traction of a drive as a fraction of its "
                                     "running traction (-0.05 allows 5 % reversal); unset: "
                                     "not limited.",
-    "Limits.max_acceleration_m_s2": "Acceleration limit per drive. " + _NOT_READ,
-    "Limits.max_jerk_m_s3": "Jerk limit per drive. " + _NOT_READ,
+    "Limits.max_acceleration_m_s2": "Each drive's profile accelerates at most this much, on "
+                                    "its ramp and its S-curve: a minimum duration of each, "
+                                    "imposed by the optimiser and checked on every run.",
+    "Limits.max_jerk_m_s3": "Each drive's S-curve jerks at most this much (not with the linear "
+                            "shape, whose jerk is unbounded): a minimum S-curve duration, "
+                            "imposed by the optimiser and checked on every run.",
     "Objective.peak_tension": "Weight of the highest belt tension over the reference "
                               "tension.",
     "Objective.peak_traction": "Weight of the highest drive traction over the reference "
