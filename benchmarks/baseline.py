@@ -111,11 +111,11 @@ class Projection:
         b_eq = np.zeros(len(self.E) - 1) if len(self.E) > 1 else None
         out = []
         for sign in (1.0, -1.0):
-            lp = linprog(sign * self.g, A_ub=self.A, b_ub=self.b, A_eq=A_eq, b_eq=b_eq,
+            problem = linprog(sign * self.g, A_ub=self.A, b_ub=self.b, A_eq=A_eq, b_eq=b_eq,
                          bounds=[(None, None)] * 4, method="highs")
-            if lp.status != 0:
+            if problem.status != 0:
                 raise ValueError("the breakpoint bounds leave no feasible profile")
-            out.append(self.distance_m(lp.x))
+            out.append(self.distance_m(problem.x))
         return out[0], out[1]
 
     def _rhs(self, D: float, S) -> np.ndarray:
@@ -139,21 +139,21 @@ class Projection:
 class _Stage:
     """The compiled cases of one mesh, the limits on it, and the penalised objective."""
 
-    def __init__(self, lp, elements, penalty_weight, clock):
+    def __init__(self, problem, elements, penalty_weight, clock):
         from seqopt.limits import path_limits, running_traction_N
         from seqopt.simulate import compile_model
 
-        self.lp = lp
-        pb = lp.problem
+        self.problem = problem
+        pb = problem.problem
         self.settle = pb.decision.settle_s
         self.shape = pb.start.shape
-        shapes = (self.shape,) * len(lp.model.drives)
-        self.compiled = {case: compile_model(lp.model, case, elements, shapes=shapes)
+        shapes = (self.shape,) * len(problem.model.drives)
+        self.compiled = {case: compile_model(problem.model, case, elements, shapes=shapes)
                          for case in pb.loading}
         first = next(iter(self.compiled.values()))
         self.elements = first.mesh.n_elements
         self.drive_names = first.mesh.drive_names
-        self.limits = {case: path_limits(lp, c.mesh) for case, c in self.compiled.items()}
+        self.limits = {case: path_limits(problem, c.mesh) for case, c in self.compiled.items()}
         self.running = {case: running_traction_N(c.mesh) for case, c in self.compiled.items()}
         self.penalty_weight = penalty_weight
         self.clock = clock
@@ -164,9 +164,9 @@ class _Stage:
     def schedule(self, rows):
         from seqopt.schema.schedule import schedule_of_breakpoints
 
-        st = self.lp.problem.start
-        return schedule_of_breakpoints(self.lp.model.meta.name, self.drive_names, rows,
-                                       st.duration_s, st.creep_speed_m_s, self.lp.speed_m_s,
+        st = self.problem.problem.start
+        return schedule_of_breakpoints(self.problem.model.meta.name, self.drive_names, rows,
+                                       st.duration_s, st.creep_speed_m_s, self.problem.speed_m_s,
                                        self.shape, strategy="nelder-mead")
 
     def simulate(self, sched):
@@ -177,7 +177,7 @@ class _Stage:
         self.forward_runs += len(self.compiled)
         runs = []
         for case, c in self.compiled.items():
-            runs.append(simulate(self.lp.model, sched, case, compiled=c, settle_s=self.settle))
+            runs.append(simulate(self.problem.model, sched, case, compiled=c, settle_s=self.settle))
         return runs
 
     def assess(self, sched, runs) -> dict:
@@ -187,7 +187,7 @@ class _Stage:
         from seqopt.optimise.transcription import breakpoint_rows
 
         rows = breakpoint_rows(sched)
-        objective = objective_of_runs(self.lp, runs, rows)
+        objective = objective_of_runs(self.problem, runs, rows)
         penalty, within = 0.0, True
         for r in runs:
             sig = signals_of_run(r)
@@ -195,18 +195,18 @@ class _Stage:
                 worst = float(np.min(np.asarray(pl.margin(sig), float) / pl.size[:, None]))
                 penalty += max(0.0, -worst)
                 within &= worst >= -VERIFY_TOLERANCE
-        tol = self.lp.problem.solver.displacement_tolerance
+        tol = self.problem.problem.solver.displacement_tolerance
         spread = max(drive_distance_spread(r) for r in runs)
         penalty += max(0.0, spread - tol)
         # the limits check proper confirms what the margins say
         verified = (within and spread <= tol
-                    and not any(check_limits(self.lp, r, VERIFY_TOLERANCE) for r in runs))
+                    and not any(check_limits(self.problem, r, VERIFY_TOLERANCE) for r in runs))
         return {"objective": objective, "penalty": penalty, "verified": verified,
                 "spread": spread,
                 "penalised": objective + self.penalty_weight * penalty}
 
 
-def point_metrics(lp, runs, running_traction=None) -> dict:
+def point_metrics(problem, runs, running_traction=None) -> dict:
     """Measures of a point's forward runs (one per loading case): the peak tension, the
     worst drive traction as a percentage of its running traction (the least over drives
     and cases of min traction / |running traction|), the largest take-up travel (either
@@ -224,7 +224,7 @@ def point_metrics(lp, runs, running_traction=None) -> dict:
         worst = min(worst, float(np.min(r.drive_traction_N.min(axis=0)
                                         / np.maximum(running, 1e-9))))
     broken = [f"{r.mesh.loading}: {v}" for r in runs
-              for v in check_limits(lp, r, VERIFY_TOLERANCE)]
+              for v in check_limits(problem, r, VERIFY_TOLERANCE)]
     spread = max(drive_distance_spread(r) for r in runs)
     return {"peak_tension_N": max(float(r.element_tension_N.max()) for r in runs),
             "worst_traction_pct_of_running": 100.0 * worst,
@@ -233,10 +233,10 @@ def point_metrics(lp, runs, running_traction=None) -> dict:
             "equal_displacement_spread": spread,
             "broken_limits": broken,
             "all_limits_hold": (not broken
-                                and spread <= lp.problem.solver.displacement_tolerance)}
+                                and spread <= problem.problem.solver.displacement_tolerance)}
 
 
-def _start_point(lp, stage: _Stage, log):
+def _start_point(problem, stage: _Stage, log):
     """The best strategy on the stage's cases: (name, breakpoint rows, simulations run
     that ``stage.forward_runs`` does not count).
 
@@ -246,31 +246,31 @@ def _start_point(lp, stage: _Stage, log):
     lowest objective), simulating them on the stage."""
     from seqopt.optimise.transcription import breakpoint_rows
 
-    K = len(lp.model.drives)
+    K = len(problem.model.drives)
     try:
         from seqopt.optimise.solve import best_strategy
     except ImportError:
         best_strategy = None
     if best_strategy is not None:
-        name, sched, _ = best_strategy(lp, stage.compiled, stage.settle, log)
+        name, sched, _ = best_strategy(problem, stage.compiled, stage.settle, log)
         return name, breakpoint_rows(sched), (3 if K > 1 else 1) * len(stage.compiled)
     from seqopt.errors import InputError, SeqoptError
     from seqopt.limits import check_limits
     from seqopt.optimise.objective import objective_of_runs
     from seqopt.strategies import make_schedule, wave_delays
 
-    scheds = {"concurrent": lp.reference_schedule()}
+    scheds = {"concurrent": problem.reference_schedule()}
     delays = None
     if K > 1:
-        first = lp.problem.loading[0]
+        first = problem.problem.loading[0]
         try:
-            delays = [d.travel_time_s for d in wave_delays(lp.model, first, stage.elements)]
+            delays = [d.travel_time_s for d in wave_delays(problem.model, first, stage.elements)]
         except SeqoptError as exc:  # a mesh too coarse to time the fronts
             log(f"  sequenced starts: no delays on this mesh ({exc})")
     if delays is not None:
         for name in ("sequenced-accel", "sequenced-breakaway"):
             try:
-                scheds[name] = make_schedule(lp.model, name, delays, lp.problem.start.duration_s)
+                scheds[name] = make_schedule(problem.model, name, delays, problem.problem.start.duration_s)
             except InputError as exc:
                 log(f"  {name}: not usable as a start ({exc})")
     ranked = []
@@ -278,8 +278,8 @@ def _start_point(lp, stage: _Stage, log):
         sched = sched.model_copy(update={"drives": [d.model_copy(update={"shape": stage.shape})
                                                     for d in sched.drives]})
         runs = stage.simulate(sched)
-        broken = sum(len(check_limits(lp, r)) for r in runs)
-        value = objective_of_runs(lp, runs, breakpoint_rows(sched))
+        broken = sum(len(check_limits(problem, r)) for r in runs)
+        value = objective_of_runs(problem, runs, breakpoint_rows(sched))
         log(f"  {name}: {broken} broken limits, objective {value:.4f}")
         ranked.append((broken, value, name, sched))
     ranked.sort(key=lambda r: (r[0], r[1]))
@@ -289,12 +289,12 @@ def _start_point(lp, stage: _Stage, log):
 class _Search:
     """Nelder-Mead in normalised parameters z: times over Ts, the distance over v Ts."""
 
-    def __init__(self, lp):
-        d, st = lp.problem.decision, lp.problem.start
-        self.Ts, self.vc, self.v = st.duration_s, st.creep_speed_m_s, lp.speed_m_s
+    def __init__(self, problem):
+        d, st = problem.problem.decision, problem.problem.start
+        self.Ts, self.vc, self.v = st.duration_s, st.creep_speed_m_s, problem.speed_m_s
         max_T0 = d.max_T0_s if d.max_T0_s is not None else 0.5 * self.Ts
         self.proj = Projection(self.Ts, self.vc, self.v, max_T0, d.min_ramp_s, d.min_s_curve_s)
-        self.K = len(lp.model.drives)
+        self.K = len(problem.model.drives)
         self.per_drive = 3 if self.vc > 0 else 1
         self.d_scale = self.v * self.Ts
 
@@ -337,7 +337,7 @@ class _Search:
         return np.array(pts)
 
 
-def _run_stage(lp, stage: _Stage, search: _Search, z0, max_runs: int, verified_here: bool,
+def _run_stage(problem, stage: _Stage, search: _Search, z0, max_runs: int, verified_here: bool,
                state: dict, distance_weight: float, step: float, log):
     """Nelder-Mead from z0 for at most ``max_runs`` evaluations on ``stage``; updates
     ``state`` (best point, best verified point and the trace of improvements)."""
@@ -402,16 +402,16 @@ def _new_state() -> dict:
             "evaluation_of_best_verified": None, "improvements": [], "evaluations_before": 0}
 
 
-def default_penalty_weight(lp) -> float:
+def default_penalty_weight(problem) -> float:
     """Weight of the normalised limit penalty: a limit broken by 1 % of its size costs as
     much as the objective's range up to the tension rating (max tension over the
     reference tension)."""
     from seqopt.optimise.objective import reference_tension_N
 
-    return 100.0 * max(lp.max_tension_N / reference_tension_N(lp), 1.0)
+    return 100.0 * max(problem.max_tension_N / reference_tension_N(problem), 1.0)
 
 
-def _summary(lp, variant: str, elements, state: dict, stages: list[dict], t_start: float,
+def _summary(problem, variant: str, elements, state: dict, stages: list[dict], t_start: float,
              forward_runs: int, evaluations: int, start: str) -> dict:
     if state["verified_runs"] is not None:
         runs, rows, st = state["verified_runs"], state["verified_rows"], state["verified_stage"]
@@ -430,12 +430,12 @@ def _summary(lp, variant: str, elements, state: dict, stages: list[dict], t_star
            "evaluation_of_best_verified": state["evaluation_of_best_verified"],
            "improvements": state["improvements"], "reported_point": point}
     if runs is not None:
-        out.update(point_metrics(lp, runs, st.running))
+        out.update(point_metrics(problem, runs, st.running))
         out["breakpoints_s"] = np.asarray(rows).round(4).tolist()
     return out
 
 
-def nelder_mead_baseline(lp, elements: int | None = None, max_runs: int = 500, *,
+def nelder_mead_baseline(problem, elements: int | None = None, max_runs: int = 500, *,
                          penalty_weight: float | None = None, distance_weight: float = 1.0,
                          step: float = 0.05, log=None) -> dict:
     """One Nelder-Mead stage on ``elements`` (default the problem's or the model's mesh)
@@ -453,25 +453,25 @@ def nelder_mead_baseline(lp, elements: int | None = None, max_runs: int = 500, *
         raise ValueError("the evaluation budget must be at least 1")
     t_start = time.perf_counter()
     log = log or (lambda msg: None)
-    weight = default_penalty_weight(lp) if penalty_weight is None else penalty_weight
+    weight = default_penalty_weight(problem) if penalty_weight is None else penalty_weight
 
     def clock():
         return time.perf_counter() - t_start
 
     state = _new_state()
-    stage = _Stage(lp, elements, weight, clock)
-    search = _Search(lp)
-    name, rows0, strategy_runs = _start_point(lp, stage, log)
+    stage = _Stage(problem, elements, weight, clock)
+    search = _Search(problem)
+    name, rows0, strategy_runs = _start_point(problem, stage, log)
     log(f"nelder-mead on {stage.elements} elements from {name}, {max_runs} evaluations")
-    _run_stage(lp, stage, search, search.z_of_rows(rows0), max_runs, True, state,
+    _run_stage(problem, stage, search, search.z_of_rows(rows0), max_runs, True, state,
                distance_weight, step, log)
     stages = [{"elements": stage.elements, "evaluations": stage.evaluations,
                "forward_runs": stage.forward_runs + strategy_runs, "wall_s": clock()}]
-    return _summary(lp, "nelder-mead", stage.elements, state, stages, t_start,
+    return _summary(problem, "nelder-mead", stage.elements, state, stages, t_start,
                     stage.forward_runs + strategy_runs, stage.evaluations, name)
 
 
-def two_stage_baseline(lp, elements: int | None = None, max_runs: int = 500,
+def two_stage_baseline(problem, elements: int | None = None, max_runs: int = 500,
                        second_runs: int = 300, *, coarse_elements: int = 40,
                        penalty_weight: float | None = None, distance_weight: float = 1.0,
                        step: float = 0.05, second_step: float = 0.02, log=None) -> dict:
@@ -486,32 +486,32 @@ def two_stage_baseline(lp, elements: int | None = None, max_runs: int = 500,
         raise ValueError("the evaluation budgets must be at least 1")
     t_start = time.perf_counter()
     log = log or (lambda msg: None)
-    weight = default_penalty_weight(lp) if penalty_weight is None else penalty_weight
+    weight = default_penalty_weight(problem) if penalty_weight is None else penalty_weight
 
     def clock():
         return time.perf_counter() - t_start
 
     state = _new_state()
-    search = _Search(lp)
-    coarse = _Stage(lp, coarse_elements, weight, clock)
-    name, rows0, strategy_runs = _start_point(lp, coarse, log)
+    search = _Search(problem)
+    coarse = _Stage(problem, coarse_elements, weight, clock)
+    name, rows0, strategy_runs = _start_point(problem, coarse, log)
     log(f"nelder-mead stage 1 on {coarse.elements} elements from {name}, {max_runs} evaluations")
-    _run_stage(lp, coarse, search, search.z_of_rows(rows0), max_runs, False, state,
+    _run_stage(problem, coarse, search, search.z_of_rows(rows0), max_runs, False, state,
                distance_weight, step, log)
     stages = [{"elements": coarse.elements, "evaluations": coarse.evaluations,
                "forward_runs": coarse.forward_runs + strategy_runs, "wall_s": clock()}]
     z1 = state["best_z"] if state["best_z"] is not None else search.z_of_rows(rows0)
-    fine = _Stage(lp, elements, weight, clock)
+    fine = _Stage(problem, elements, weight, clock)
     state.update(evaluations_before=coarse.evaluations, best_penalised=math.inf,
                  best_z=None, best_runs=None, best_rows=None, best_stage=None)
     log(f"nelder-mead stage 2 on {fine.elements} elements, {second_runs} evaluations")
     t1 = clock()
-    _run_stage(lp, fine, search, z1, second_runs, True, state, distance_weight, second_step,
+    _run_stage(problem, fine, search, z1, second_runs, True, state, distance_weight, second_step,
                log)
     stages.append({"elements": fine.elements, "evaluations": fine.evaluations,
                    "forward_runs": fine.forward_runs, "wall_s": clock() - t1})
     runs = coarse.forward_runs + strategy_runs + fine.forward_runs
-    return _summary(lp, "nelder-mead two-stage", fine.elements, state, stages, t_start, runs,
+    return _summary(problem, "nelder-mead two-stage", fine.elements, state, stages, t_start, runs,
                     coarse.evaluations + fine.evaluations, name)
 
 
@@ -527,13 +527,13 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     from seqopt.schema.problem import load_problem
 
-    lp = load_problem(args.problem)
+    problem = load_problem(args.problem)
     log = (lambda msg: None) if args.json else print
     if args.second_budget > 0:
-        out = two_stage_baseline(lp, args.elements, args.budget, args.second_budget,
+        out = two_stage_baseline(problem, args.elements, args.budget, args.second_budget,
                                  coarse_elements=args.coarse_elements, log=log)
     else:
-        out = nelder_mead_baseline(lp, args.elements, args.budget, log=log)
+        out = nelder_mead_baseline(problem, args.elements, args.budget, log=log)
     if args.json:
         print(json.dumps(out, indent=1))
         return 0

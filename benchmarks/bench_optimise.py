@@ -38,41 +38,41 @@ import baseline  # noqa: E402  (benchmarks/baseline.py)
 COARSE_ELEMENTS = 40  # the two-stage baseline's first mesh
 
 
-def forward_time_s(lp, elements) -> float:
+def forward_time_s(problem, elements) -> float:
     """Wall time of one forward run of the concurrent start per loading case on models
     built beforehand (with the optimiser's S-curve shape), best of three, s."""
     from seqopt.simulate import compile_model, simulate
 
-    shapes = (lp.problem.start.shape,) * len(lp.model.drives)
-    built = {case: compile_model(lp.model, case, elements, shapes=shapes)
-             for case in lp.problem.loading}
-    sched = lp.reference_schedule()
-    settle = lp.problem.decision.settle_s
+    shapes = (problem.problem.start.shape,) * len(problem.model.drives)
+    built = {case: compile_model(problem.model, case, elements, shapes=shapes)
+             for case in problem.problem.loading}
+    sched = problem.reference_schedule()
+    settle = problem.problem.decision.settle_s
     for case, c in built.items():  # a first run builds the integrators
-        simulate(lp.model, sched, case, compiled=c, settle_s=settle)
+        simulate(problem.model, sched, case, compiled=c, settle_s=settle)
     best = math.inf
     for _ in range(3):
         t0 = time.perf_counter()
         for case, c in built.items():
-            simulate(lp.model, sched, case, compiled=c, settle_s=settle)
+            simulate(problem.model, sched, case, compiled=c, settle_s=settle)
         best = min(best, time.perf_counter() - t0)
     return best
 
 
-def seqopt_row(lp, elements: int, log) -> dict:
+def seqopt_row(problem, elements: int, log) -> dict:
     """seqopt's optimiser on ``elements``, with its time in forward runs."""
     from seqopt.optimise.solve import optimise
 
-    fwd = forward_time_s(lp, elements)
+    fwd = forward_time_s(problem, elements)
     row = {"method": "seqopt", "elements": elements, "forward_run_s": fwd}
     t0 = time.perf_counter()
     try:
-        res = optimise(lp, elements, log=log)
+        res = optimise(problem, elements, log=log)
     except Exception as exc:  # the table still shows the baselines
         row.update(error=f"{type(exc).__name__}: {exc}", wall_time_s=time.perf_counter() - t0)
         return row
     ver = res.verification
-    row.update(baseline.point_metrics(lp, res.results))
+    row.update(baseline.point_metrics(problem, res.results))
     row.update(wall_time_s=res.wall_time_s, forward_runs=res.forward_runs,
                iterations=res.solver.get("iterations"),
                rounds=len(res.solver.get("rounds", [])),
@@ -85,11 +85,11 @@ def seqopt_row(lp, elements: int, log) -> dict:
     return row
 
 
-def baseline_rows(lp, elements: int, budget: int, second_budget: int, log) -> list[dict]:
+def baseline_rows(problem, elements: int, budget: int, second_budget: int, log) -> list[dict]:
     """The single-stage baseline on ``elements`` and, above 40 elements, the two-stage."""
-    rows = [baseline.nelder_mead_baseline(lp, elements, budget, log=log)]
+    rows = [baseline.nelder_mead_baseline(problem, elements, budget, log=log)]
     if elements > COARSE_ELEMENTS:
-        rows.append(baseline.two_stage_baseline(lp, elements, budget, second_budget,
+        rows.append(baseline.two_stage_baseline(problem, elements, budget, second_budget,
                                                 coarse_elements=COARSE_ELEMENTS, log=log))
     for r in rows:
         r["method"] = r["variant"]
@@ -205,12 +205,12 @@ def main(argv=None) -> int:
     from seqopt.api import limit_blas_threads
     from seqopt.schema.problem import load_problem
 
-    lp = load_problem(args.problem)
+    problem = load_problem(args.problem)
     with limit_blas_threads(1):  # reproducible IPOPT iterates, as the seqopt command has
-        return _run(args, lp)
+        return _run(args, problem)
 
 
-def _run(args, lp) -> int:
+def _run(args, problem) -> int:
     def log(msg):
         if not args.json:
             print(msg, file=sys.stderr, flush=True)
@@ -220,9 +220,9 @@ def _run(args, lp) -> int:
         group = []
         if not args.skip_seqopt:
             log(f"seqopt on {n} elements")
-            group.append(seqopt_row(lp, n, log))
+            group.append(seqopt_row(problem, n, log))
         if not args.skip_baseline:
-            group += baseline_rows(lp, n, args.budget, args.second_budget, log)
+            group += baseline_rows(problem, n, args.budget, args.second_budget, log)
         compare(group)
         for r in group:
             r["problem"] = args.problem

@@ -1335,18 +1335,18 @@ def optimise_schedule(problem, elements: int | None = None, *, objective=None, s
         it violates most).
     """
     _checked_numbers(elements=elements)
-    lp = load_problem(problem)
+    loaded = load_problem(problem)
     if objective is not None:
         update = {"objective": objective_weights(objective)}
-        lp = LoadedProblem(lp.problem.model_copy(update=update), lp.model, lp.source)
-    options = solver_options(lp, solver)
+        loaded = LoadedProblem(loaded.problem.model_copy(update=update), loaded.model, loaded.source)
+    options = solver_options(loaded, solver)
     if scenarios is not None:
         scenarios = {str(label): (load_model(m), list(cases))
                      for label, (m, cases) in scenarios.items()}
     with limit_blas_threads(blas_threads):
-        res = _optimise(lp, elements, options=options, progress=progress, log=log,
+        res = _optimise(loaded, elements, options=options, progress=progress, log=log,
                         scenarios=scenarios)
-    return Optimisation(lp, res, elements)
+    return Optimisation(loaded, res, elements)
 
 
 # ------------------------------------------------------------------------------ export

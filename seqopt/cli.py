@@ -307,10 +307,10 @@ def _cmd_compare(args) -> int:
     names = None
     if args.strategies is not None:
         names = [n.strip() for n in args.strategies.split(",") if n.strip()]
-    lp = api.load_problem(args.problem)
-    _check_memory(args, lp.model, args.elements or lp.problem.elements, "compare")
-    comp = api.compare(lp, names, args.schedule, args.elements,
-                       _parse_delays(args.delays, lp.model), progress=not args.quiet)
+    problem = api.load_problem(args.problem)
+    _check_memory(args, problem.model, args.elements or problem.problem.elements, "compare")
+    comp = api.compare(problem, names, args.schedule, args.elements,
+                       _parse_delays(args.delays, problem.model), progress=not args.quiet)
     try:
         written = comp.save(args.out)
     except OSError as exc:
@@ -365,15 +365,15 @@ def _cmd_optimise(args) -> int:
     from seqopt.io import cannot_write, check_out_dir
 
     check_out_dir(args.out)  # before any computation
-    lp = api.load_problem(args.problem)
+    problem = api.load_problem(args.problem)
     weights = _parse_objective(args.objective)
     objective = api.objective_weights(weights, "--objective") if weights is not None else None
-    options = api.solver_options(lp, _parse_solver_options(args.solver), "--solver")
-    _check_memory(args, lp.model, args.elements or lp.problem.elements, "optimise")
+    options = api.solver_options(problem, _parse_solver_options(args.solver), "--solver")
+    _check_memory(args, problem.model, args.elements or problem.problem.elements, "optimise")
     progress, stop = _ipopt_progress(args.quiet)
     try:
         res = api.optimise_schedule(
-            lp, args.elements, objective=objective, solver=options, progress=progress,
+            problem, args.elements, objective=objective, solver=options, progress=progress,
             log=None if args.quiet else (lambda m: print(m, file=sys.stderr)))
     finally:
         stop()
@@ -383,7 +383,7 @@ def _cmd_optimise(args) -> int:
         raise cannot_write(args.out, exc) from None
     v = res.verification
     if not args.quiet:
-        print(f"optimised {lp.model.meta.name}: objective {res.objective_value:.5g}, "
+        print(f"optimised {problem.model.meta.name}: objective {res.objective_value:.5g}, "
               f"{res.iterations} IPOPT iterations in {len(res.rounds)} round(s), "
               f"{res.wall_time_s:.1f} s; forward peak tension "
               f"{res.forward_peak_tension_N / 1e3:.1f} kN on {v['elements']} elements; "

@@ -112,10 +112,10 @@ def test_model_from_a_file_a_name_and_a_dict_is_the_same():
 
 
 def test_problem_from_a_dict_with_a_model_dict():
-    lp = seqopt.load_problem(problem_dict(), model=model_dict())
+    problem = seqopt.load_problem(problem_dict(), model=model_dict())
     ref = seqopt.load_problem(PROBLEM)
-    assert lp.problem.model_copy(update={"model": ref.problem.model}) == ref.problem
-    assert lp.model == ref.model
+    assert problem.problem.model_copy(update={"model": ref.problem.model}) == ref.problem
+    assert problem.model == ref.model
     assert seqopt.load_problem("robinson2016_pouch_1km").problem.loading == ["full", "empty"]
 
 

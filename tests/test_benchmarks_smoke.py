@@ -40,8 +40,8 @@ def test_baseline_smoke():
     from seqopt.schema.problem import load_problem
 
     baseline = _load_baseline()
-    lp = load_problem(ROOT / "tests" / "data" / "smoke_problem.toml")
-    row = baseline.nelder_mead_baseline(lp, 16, max_runs=20)
+    problem = load_problem(ROOT / "tests" / "data" / "smoke_problem.toml")
+    row = baseline.nelder_mead_baseline(problem, 16, max_runs=20)
     assert row["elements"] == 16 and row["evaluations"] == 20
     # the strategies (one run each, one case) and at most one run per evaluation
     assert 20 < row["forward_runs"] <= 3 + 20
@@ -57,7 +57,7 @@ def test_baseline_smoke():
         assert 0 <= T[0] and T[1] - T[0] >= 0.5 - 1e-3 and T[2] >= T[1]
         assert T[3] - T[2] >= 2.0 - 1e-3 and T[3] <= 8.0
 
-    two = baseline.two_stage_baseline(lp, 16, 10, 10, coarse_elements=8)
+    two = baseline.two_stage_baseline(problem, 16, 10, 10, coarse_elements=8)
     assert [s["elements"] for s in two["stages"]] == [8, 16]
     assert [s["evaluations"] for s in two["stages"]] == [10, 10]
     assert two["evaluations"] == 20 and two["forward_runs"] <= 3 + 20

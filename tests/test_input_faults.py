@@ -631,8 +631,8 @@ def test_problem_model_references_that_exist(tmp_path):
     text = text.replace("min_tension_N = 20000.0", "").replace("max_tension_N = 200000.0", "")
     text = text.replace("creep_speed_m_s = 0.5", "creep_speed_m_s = 0.0")
     text = text.replace("takeup_margin_m = 0.5", "takeup_margin_m = 0.0")
-    lp = load_problem(write(tmp_path, "p.toml", text))
-    assert lp.model.meta.name.startswith("Robinson 2016 site")
+    problem = load_problem(write(tmp_path, "p.toml", text))
+    assert problem.model.meta.name.startswith("Robinson 2016 site")
 
 
 def test_sequenced_schedules_take_the_delays_seqopt_delays_lists(tmp_path):

@@ -25,8 +25,8 @@ SMOKE = DATA / "smoke_problem.toml"
 
 @pytest.fixture(scope="module")
 def smoke():
-    lp = load_problem(SMOKE)
-    return lp, optimise(lp)
+    problem = load_problem(SMOKE)
+    return problem, optimise(problem)
 
 
 def test_radau_derivative_matrix_is_exact_on_polynomials():
@@ -36,14 +36,14 @@ def test_radau_derivative_matrix_is_exact_on_polynomials():
 
 
 def test_smoke_problem_converges_and_verifies(smoke):
-    lp, res = smoke
+    problem, res = smoke
     assert res.rounds[-1].status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
     v = res.verification
     assert v["passed"], v["mismatches"]
     assert v["peak_tension_mismatch"] < 0.02
     assert v["equal_displacement_spread"] < 1e-3
     # it beats the concurrent start it may have started from
-    ref = simulate(lp.model, lp.reference_schedule(), "full", settle_s=2.0)
+    ref = simulate(problem.model, problem.reference_schedule(), "full", settle_s=2.0)
     assert v["forward_peak_tension_N"] < ref.element_tension_N.max()
 
 
@@ -54,13 +54,13 @@ def test_breakpoints_in_order_and_within_ts(smoke):
         assert d.T1_s - d.T0_s >= 0.5 - 1e-3 and d.Tf_s - d.T2_s >= 2.0 - 1e-3
 
 
-def _nlp_for(lp, schedule, elements=8):
-    compiled = [compile_model(lp.model, case, elements) for case in lp.problem.loading]
-    opt = lp.problem.solver
+def _nlp_for(problem, schedule, elements=8):
+    compiled = [compile_model(problem.model, case, elements) for case in problem.problem.loading]
+    opt = problem.problem.solver
     T = breakpoint_rows(schedule)
-    Ts = lp.problem.start.duration_s
-    mesh = PhaseMesh.from_breakpoints(T, Ts, Ts + lp.problem.decision.settle_s, opt.interval_s)
-    return StartNLP(lp, compiled, mesh, schedule, opt), T
+    Ts = problem.problem.start.duration_s
+    mesh = PhaseMesh.from_breakpoints(T, Ts, Ts + problem.problem.decision.settle_s, opt.interval_s)
+    return StartNLP(problem, compiled, mesh, schedule, opt), T
 
 
 def test_no_interval_straddles_a_breakpoint():
@@ -69,12 +69,12 @@ def test_no_interval_straddles_a_breakpoint():
     the one its breakpoints say."""
     from seqopt.physics import profiles
 
-    lp = load_problem(SMOKE)
-    nlp, T = _nlp_for(lp, lp.reference_schedule())
+    problem = load_problem(SMOKE)
+    nlp, T = _nlp_for(problem, problem.reference_schedule())
     rng = np.random.default_rng(3)
     for _ in range(5):
         # breakpoints in the mesh's order, anywhere
-        values = np.sort(rng.uniform(0, lp.problem.start.duration_s, len(nlp.mesh.order)))
+        values = np.sort(rng.uniform(0, problem.problem.start.duration_s, len(nlp.mesh.order)))
         Tr = np.zeros_like(T)
         for (k, j), value in zip(nlp.mesh.order, values):
             Tr[k, j] = value
@@ -93,21 +93,21 @@ def test_tied_breakpoints_share_one_boundary_and_one_variable():
     """Drives started alike (the concurrent start) share each breakpoint's boundary: one
     variable per group, no zero-length phases, no equal-displacement row between drives
     that move alike; with ``tie_s`` 0 every breakpoint has its own."""
-    lp = load_problem(SMOKE)
-    sched = lp.reference_schedule()
+    problem = load_problem(SMOKE)
+    sched = problem.reference_schedule()
     T = breakpoint_rows(sched)
     K = T.shape[0]
-    Ts = lp.problem.start.duration_s
-    compiled = [compile_model(lp.model, case, 8) for case in lp.problem.loading]
-    opt = lp.problem.solver
+    Ts = problem.problem.start.duration_s
+    compiled = [compile_model(problem.model, case, 8) for case in problem.problem.loading]
+    opt = problem.problem.solver
     for tie_s, groups in ((1e-3, 4), (0.0, 4 * K)):
         mesh = PhaseMesh.from_breakpoints(T, Ts, Ts + 2.0, opt.interval_s, tie_s=tie_s)
         assert len(mesh.groups) == groups and mesh.n_phases == groups + 2
         assert sorted(mesh.order) == sorted((k, j) for k in range(K) for j in range(4))
-        nlp = StartNLP(lp, compiled, mesh, sched, opt)
+        nlp = StartNLP(problem, compiled, mesh, sched, opt)
         assert nlp._slice("breakpoints").stop - nlp._slice("breakpoints").start == groups
-        w0 = nlp.initial_guess(sched, [simulate(lp.model, sched, c, compiled=m, settle_s=2.0)
-                                       for c, m in zip(lp.problem.loading, compiled)])
+        w0 = nlp.initial_guess(sched, [simulate(problem.model, sched, c, compiled=m, settle_s=2.0)
+                                       for c, m in zip(problem.problem.loading, compiled)])
         assert np.allclose(nlp.breakpoints_of(w0), T)
         rows = sum(b - a for a, b in nlp.groups.get("equal displacement", []))
         assert rows == (0 if tie_s else K - 1)
@@ -123,36 +123,36 @@ def test_elastic_limits_make_a_broken_warm_start_feasible(tmp_path):
     just above its violation there, so every limit row holds; with ``elastic_weight`` 0
     there are no slacks."""
     p = _problem_with(tmp_path, "min_tension_N = 20000.0", "min_tension_N = 75000.0")
-    lp = load_problem(p)
-    sched = lp.reference_schedule()
-    compiled = [compile_model(lp.model, case, 8) for case in lp.problem.loading]
-    runs = [simulate(lp.model, sched, c, compiled=m, settle_s=2.0)
-            for c, m in zip(lp.problem.loading, compiled)]
+    problem = load_problem(p)
+    sched = problem.reference_schedule()
+    compiled = [compile_model(problem.model, case, 8) for case in problem.problem.loading]
+    runs = [simulate(problem.model, sched, c, compiled=m, settle_s=2.0)
+            for c, m in zip(problem.problem.loading, compiled)]
     from seqopt.limits import check_limits
-    assert any(v.limit == "min_tension" for v in check_limits(lp, runs[0]))
-    nlp, _ = _nlp_for(lp, sched)
+    assert any(v.limit == "min_tension" for v in check_limits(problem, runs[0]))
+    nlp, _ = _nlp_for(problem, sched)
     import casadi as ca
     w0 = nlp.with_slacks(nlp.project(nlp.initial_guess(sched, runs)))
     g = ca.Function("g", [nlp.nlp()["x"], nlp.P_sym], [nlp.nlp()["g"]])(w0, nlp.parameters())
     viol = nlp.violations(np.asarray(g))
     assert all(v <= 1e-9 for name, v in viol.items() if name.endswith("limit")), viol
     assert nlp.slack_values(w0)["min_tension slack (full)"] > 0.01
-    lp.problem = lp.problem.model_copy(update={"solver": lp.problem.solver.model_copy(
+    problem.problem = problem.problem.model_copy(update={"solver": problem.problem.solver.model_copy(
         update={"elastic_weight": 0.0})})
-    nlp, _ = _nlp_for(lp, sched)
+    nlp, _ = _nlp_for(problem, sched)
     assert nlp.slack_values(w0[:0]) == {}
 
 
 def test_limits_are_imposed_between_the_collocation_points():
     """Each interval has ``limit_points`` extra points for the path limits, and each phase
     its start; more extra points mean more limit rows, not more variables."""
-    lp = load_problem(SMOKE)
-    sched = lp.reference_schedule()
+    problem = load_problem(SMOKE)
+    sched = problem.reference_schedule()
     sizes = {}
     for m in (0, 1, 3):
-        lp.problem = lp.problem.model_copy(update={"solver": lp.problem.solver.model_copy(
+        problem.problem = problem.problem.model_copy(update={"solver": problem.problem.solver.model_copy(
             update={"limit_points": m})})
-        nlp, _ = _nlp_for(lp, sched)
+        nlp, _ = _nlp_for(problem, sched)
         assert nlp.n_ext == m * nlp.n_intervals + nlp.mesh.n_phases
         sizes[m] = nlp.size()
     assert sizes[0]["variables"] == sizes[1]["variables"] == sizes[3]["variables"]
@@ -160,16 +160,16 @@ def test_limits_are_imposed_between_the_collocation_points():
 
 
 def test_identical_input_gives_an_identical_schedule(smoke):
-    lp, res = smoke
+    problem, res = smoke
     again = optimise(load_problem(SMOKE))
     assert again.schedule.model_dump() == res.schedule.model_dump()
 
 
 def test_no_convergence_is_an_error_naming_the_status():
-    lp = load_problem(SMOKE)
-    opt = lp.problem.solver.model_copy(update={"max_iter": 2})
+    problem = load_problem(SMOKE)
+    opt = problem.problem.solver.model_copy(update={"max_iter": 2})
     with pytest.raises(ComputationError) as info:
-        optimise(lp, options=opt)
+        optimise(problem, options=opt)
     assert "Maximum_Iterations_Exceeded" in str(info.value)
     assert "most violated" in str(info.value)
 
@@ -207,9 +207,9 @@ def test_conflicting_limits_make_ipopt_say_which(tmp_path):
     """Drives that may pull almost nothing cannot start a loaded belt: the solve fails and
     names the traction limit among the violated groups."""
     p = conflicting_problem(tmp_path)
-    lp = load_problem(p)
+    problem = load_problem(p)
     with pytest.raises(ComputationError) as info:
-        optimise(lp)
+        optimise(problem)
     assert "traction limit" in str(info.value)
 
 
@@ -259,8 +259,8 @@ def test_bad_optimise_flags_are_one_line(tmp_path, args, needle):
 def test_solver_table_in_the_problem_file_is_read(tmp_path):
     p = _problem_with(tmp_path, "[decision]", "[solver]\ninterval_s = 0.5\nlimit_points = 2\n\n"
                                               "[decision]")
-    lp = load_problem(p)
-    assert lp.problem.solver.interval_s == 0.5 and lp.problem.solver.limit_points == 2
+    problem = load_problem(p)
+    assert problem.problem.solver.interval_s == 0.5 and problem.problem.solver.limit_points == 2
     bad = _problem_with(tmp_path, "[decision]", "[solver]\nintervals = 3\n\n[decision]", "b.toml")
     with pytest.raises(InputError):
         load_problem(bad)
@@ -288,27 +288,27 @@ def test_default_problem_meets_the_targets_of_its_issue():
     simulated here on the same mesh."""
     from seqopt.strategies import make_schedule, wave_delays
 
-    lp = load_problem("robinson2016_pouch_1km")
-    res = optimise(lp)
+    problem = load_problem("robinson2016_pouch_1km")
+    res = optimise(problem)
     assert res.verification["passed"], res.verification["mismatches"]
     assert res.verification["elements"] == 200
     assert res.verification["equal_displacement_spread"] <= 1e-3
-    settle = lp.problem.decision.settle_s
-    delays = [d.travel_time_s for d in wave_delays(lp.model, lp.problem.loading[0], 200)]
-    breakaway = make_schedule(lp.model, "sequenced-breakaway", delays,
-                              lp.problem.start.duration_s)
+    settle = problem.problem.decision.settle_s
+    delays = [d.travel_time_s for d in wave_delays(problem.model, problem.problem.loading[0], 200)]
+    breakaway = make_schedule(problem.model, "sequenced-breakaway", delays,
+                              problem.problem.start.duration_s)
 
     def travel(metrics):
         return max(abs(metrics["takeup"]["min_travel_m"]),
                    abs(metrics["takeup"]["max_travel_m"]))
 
-    assert {r.mesh.loading for r in res.results} == set(lp.problem.loading)
+    assert {r.mesh.loading for r in res.results} == set(problem.problem.loading)
     for r in res.results:
         case = r.mesh.loading
-        compiled = compile_model(lp.model, case, 200)
-        concurrent = simulate(lp.model, lp.reference_schedule(), case, compiled=compiled,
+        compiled = compile_model(problem.model, case, 200)
+        concurrent = simulate(problem.model, problem.reference_schedule(), case, compiled=compiled,
                               settle_s=settle).metrics()
-        sequenced = simulate(lp.model, breakaway, case, compiled=compiled,
+        sequenced = simulate(problem.model, breakaway, case, compiled=compiled,
                              settle_s=settle).metrics()
         m = r.metrics()
         assert m["belt"]["max_tension_N"] <= concurrent["belt"]["max_tension_N"]
@@ -338,20 +338,20 @@ def test_element_shifts_carry_the_fine_mesh_margin_to_the_coarse_points():
     from seqopt.optimise.solve import element_shifts
     from seqopt.optimise.transcription import point_layout
 
-    lp = load_problem(SMOKE)
-    opt = lp.problem.solver
-    sched = lp.reference_schedule()
-    coarse = [simulate(lp.model, sched, c, elements=8, settle_s=2.0) for c in lp.problem.loading]
-    fine = [simulate(lp.model, sched, c, elements=24, settle_s=2.0) for c in lp.problem.loading]
+    problem = load_problem(SMOKE)
+    opt = problem.problem.solver
+    sched = problem.reference_schedule()
+    coarse = [simulate(problem.model, sched, c, elements=8, settle_s=2.0) for c in problem.problem.loading]
+    fine = [simulate(problem.model, sched, c, elements=24, settle_s=2.0) for c in problem.problem.loading]
     T = breakpoint_rows(sched)
-    Ts = lp.problem.start.duration_s
+    Ts = problem.problem.start.duration_s
     mesh = PhaseMesh.from_breakpoints(T, Ts, Ts + 2.0, opt.interval_s)
-    shifts = element_shifts(lp, mesh, sched, opt, coarse, fine)
+    shifts = element_shifts(problem, mesh, sched, opt, coarse, fine)
     assert shifts, "the meshes disagree somewhere"
     tau, _ = radau_matrices(opt.degree)
     t_pts = point_layout(mesh, tau, opt.limit_points).times(mesh, T)
     for rc, rf in zip(coarse, fine):
-        pls_c, pls_f = path_limits(lp, rc.mesh), path_limits(lp, rf.mesh)
+        pls_c, pls_f = path_limits(problem, rc.mesh), path_limits(problem, rf.mesh)
         for i, (pc, pf) in enumerate(zip(pls_c, pls_f)):
             mc = np.asarray(pc.margin(signals_of_run(rc)), float) / pc.size[:, None]
             mf = np.asarray(pf.margin(signals_of_run(rf)), float) / pf.size[:, None]

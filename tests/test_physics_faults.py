@@ -308,9 +308,9 @@ def test_negative_rest_tension_is_refused_before_an_optimisation(tmp_path):
     problem = problem.replace('model = "smoke_pouch_2drive.toml"', 'model = "neg.toml"')
     problem = problem.replace("speed_m_s = 5.0", "speed_m_s = 3.0")
     problem = problem.replace("min_tension_N = 20000.0", "min_tension_N = 100.0")
-    lp = load_problem(write(tmp_path, problem, "p.toml"))
+    loaded = load_problem(write(tmp_path, problem, "p.toml"))
     with pytest.raises(InputError, match="a belt cannot push"):
-        check_feasible_at_rest(lp)
+        check_feasible_at_rest(loaded)
 
 
 def test_a_run_that_goes_slack_says_so(tmp_path):

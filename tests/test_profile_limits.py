@@ -75,11 +75,11 @@ def _problem(duration_s=None, **limits):
 
 
 def test_limits_become_minimum_durations():
-    lp = _problem(duration_s=60.0, max_acceleration_m_s2=0.25, max_jerk_m_s3=0.2)
-    assert lp.shortest_ramp_s == pytest.approx(0.5 / 0.25)
+    problem = _problem(duration_s=60.0, max_acceleration_m_s2=0.25, max_jerk_m_s3=0.2)
+    assert problem.shortest_ramp_s == pytest.approx(0.5 / 0.25)
     harrison = max(4.5 * math.pi / 2 / 0.25, math.sqrt(4.5 * math.pi**2 / 2 / 0.2))
-    assert lp.shortest_s_curve_s() == pytest.approx(harrison)
-    assert lp.shortest_s_curve_s("nordell") == pytest.approx(
+    assert problem.shortest_s_curve_s() == pytest.approx(harrison)
+    assert problem.shortest_s_curve_s("nordell") == pytest.approx(
         max(4.5 * 2 / 0.25, math.sqrt(4.5 * 4 / 0.2)))
     # without limits the decision's own minima stand
     plain = _problem()
@@ -108,9 +108,9 @@ def test_a_jerk_limit_with_the_linear_s_curve_is_refused():
 
 
 def test_the_forward_check_reports_a_profile_above_its_limits():
-    lp = _problem(max_acceleration_m_s2=1.0, max_jerk_m_s3=0.5)
-    sched = lp.reference_schedule()
-    found = {(v.limit, v.where) for v in profile_violations(lp, sched)}
+    problem = _problem(max_acceleration_m_s2=1.0, max_jerk_m_s3=0.5)
+    sched = problem.reference_schedule()
+    found = {(v.limit, v.where) for v in profile_violations(problem, sched)}
     peak = max(profiles.peak_s_curve_acceleration_m_s2(d.T2_s, d.Tf_s, d.creep_speed_m_s,
                                                        d.speed_m_s, d.shape)
                for d in sched.drives)
@@ -123,19 +123,19 @@ def test_the_forward_check_reports_a_profile_above_its_limits():
 
 @pytest.fixture(scope="module")
 def limited():
-    lp = _problem(max_acceleration_m_s2=1.2)
-    return lp, optimise(lp)
+    problem = _problem(max_acceleration_m_s2=1.2)
+    return problem, optimise(problem)
 
 
 def test_the_optimiser_holds_the_acceleration_limit(limited):
-    lp, res = limited
+    problem, res = limited
     assert res.verification["passed"], res.verification["mismatches"]
     for d in res.schedule.drives:
         a = max(profiles.ramp_acceleration_m_s2(d.T0_s, d.T1_s, d.creep_speed_m_s),
                 profiles.peak_s_curve_acceleration_m_s2(d.T2_s, d.Tf_s, d.creep_speed_m_s,
                                                         d.speed_m_s, d.shape))
         assert a <= 1.2 * (1 + 1e-3)  # IPOPT holds the rows to its tolerance
-    assert not [v for r in res.results for v in check_limits(lp, r, tolerance=0.01)]
+    assert not [v for r in res.results for v in check_limits(problem, r, tolerance=0.01)]
 
 
 def test_the_acceleration_limit_binds_on_the_smoke_problem(limited):

@@ -19,7 +19,7 @@ import pytest
 from seqopt.cli import main
 from seqopt.export import render, sample_schedule
 from seqopt.export.push import PushError, handover_nodes, push_tables
-from seqopt.export.st import function_block, iec_identifiers, tables_crc32
+from seqopt.export.st import iec_identifiers, tables_crc32
 from seqopt.schema.schedule import DriveProfile, Schedule
 
 ROOT = Path(__file__).resolve().parents[1]

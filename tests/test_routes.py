@@ -21,20 +21,20 @@ FULL_SIZE = ["example_overland_hill_3drive", "example_downhill_regenerative",
              "example_booster_tripper"]
 
 
-def _converges_verifies_and_improves(lp):
-    assert len(lp.problem.loading) == 2
-    res = optimise(lp)
+def _converges_verifies_and_improves(problem):
+    assert len(problem.problem.loading) == 2
+    res = optimise(problem)
     v = res.verification
     assert v["passed"], v["mismatches"]
-    assert {r.mesh.loading for r in res.results} == set(lp.problem.loading)
+    assert {r.mesh.loading for r in res.results} == set(problem.problem.loading)
     for r in res.results:
-        assert not check_limits(lp, r, tolerance=lp.problem.solver.limit_tolerance)
-    compiled = {case: compile_model(lp.model, case, v["elements"]) for case in lp.problem.loading}
-    _name, _sched, runs = best_strategy(lp, compiled, lp.problem.decision.settle_s,
+        assert not check_limits(problem, r, tolerance=problem.problem.solver.limit_tolerance)
+    compiled = {case: compile_model(problem.model, case, v["elements"]) for case in problem.problem.loading}
+    _name, _sched, runs = best_strategy(problem, compiled, problem.problem.decision.settle_s,
                                         lambda m: None)
-    warm = objective_of_runs(lp, runs, breakpoint_rows(_sched))
-    found = objective_of_runs(lp, res.results, breakpoint_rows(res.schedule))
-    assert found <= warm * (1 + lp.problem.solver.peak_agreement)
+    warm = objective_of_runs(problem, runs, breakpoint_rows(_sched))
+    found = objective_of_runs(problem, res.results, breakpoint_rows(res.schedule))
+    assert found <= warm * (1 + problem.problem.solver.peak_agreement)
 
 
 @pytest.mark.parametrize("route", ROUTES)
@@ -51,5 +51,5 @@ def test_full_size_route_converges_verifies_and_improves(route):
 
 @pytest.mark.parametrize("route", FULL_SIZE)
 def test_full_size_example_problems_load(route):
-    lp = load_problem(route)
-    assert lp.model.meta.name and len(lp.model.drives) >= 2
+    problem = load_problem(route)
+    assert problem.model.meta.name and len(problem.model.drives) >= 2

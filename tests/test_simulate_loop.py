@@ -16,18 +16,18 @@ from seqopt.simulate import compile_model, simulate
 SMOKE = Path(__file__).parent / "data" / "smoke_problem.toml"
 
 
-def _random_schedules(lp, n, seed=0):
+def _random_schedules(problem, n, seed=0):
     rng = np.random.default_rng(seed)
-    Ts = lp.problem.start.duration_s
-    names = [d.name for d in lp.model.drives]
+    Ts = problem.problem.start.duration_s
+    names = [d.name for d in problem.model.drives]
     for _ in range(n):
         T0 = rng.uniform(0, 1.0, len(names))
         T1 = T0 + rng.uniform(0.5, 1.5, len(names))
         T2 = T1 + rng.uniform(0, 1.0, len(names))
         Tf = np.minimum(T2 + rng.uniform(2.0, 4.0, len(names)), Ts)
-        yield schedule_of_breakpoints(lp.model.meta.name, names, np.c_[T0, T1, T2, Tf], Ts,
-                                      lp.problem.start.creep_speed_m_s,
-                                      lp.problem.start.speed_m_s, "harrison", "test")
+        yield schedule_of_breakpoints(problem.model.meta.name, names, np.c_[T0, T1, T2, Tf], Ts,
+                                      problem.problem.start.creep_speed_m_s,
+                                      problem.problem.start.speed_m_s, "harrison", "test")
 
 
 def _rss_bytes() -> int:
@@ -36,43 +36,43 @@ def _rss_bytes() -> int:
 
 
 def test_memory_stays_flat_and_the_cache_bounded_over_many_schedules():
-    lp = load_problem(SMOKE)
-    compiled = compile_model(lp.model, "full", 6)
-    schedules = list(_random_schedules(lp, 600))
+    problem = load_problem(SMOKE)
+    compiled = compile_model(problem.model, "full", 6)
+    schedules = list(_random_schedules(problem, 600))
     for s in schedules[:100]:
-        simulate(lp.model, s, "full", compiled=compiled, settle_s=1.0)
+        simulate(problem.model, s, "full", compiled=compiled, settle_s=1.0)
     rss = _rss_bytes()
     for s in schedules[100:]:
-        simulate(lp.model, s, "full", compiled=compiled, settle_s=1.0)
+        simulate(problem.model, s, "full", compiled=compiled, settle_s=1.0)
     assert len(compiled._integrators) <= compiled.integrator_cache
     # 500 more runs: the old per-grid cache grew by megabytes per run
     assert _rss_bytes() - rss < 60e6
 
 
 def test_a_new_schedule_costs_no_more_than_a_repeated_one():
-    lp = load_problem(SMOKE)
-    compiled = compile_model(lp.model, "full", 6)
-    schedules = list(_random_schedules(lp, 40, seed=1))
-    simulate(lp.model, schedules[0], "full", compiled=compiled, settle_s=1.0)
+    problem = load_problem(SMOKE)
+    compiled = compile_model(problem.model, "full", 6)
+    schedules = list(_random_schedules(problem, 40, seed=1))
+    simulate(problem.model, schedules[0], "full", compiled=compiled, settle_s=1.0)
     t = time.perf_counter()
     for s in schedules[1:]:
-        simulate(lp.model, s, "full", compiled=compiled, settle_s=1.0)
+        simulate(problem.model, s, "full", compiled=compiled, settle_s=1.0)
     new = time.perf_counter() - t
     t = time.perf_counter()
     for _ in schedules[1:]:
-        simulate(lp.model, schedules[0], "full", compiled=compiled, settle_s=1.0)
+        simulate(problem.model, schedules[0], "full", compiled=compiled, settle_s=1.0)
     repeated = time.perf_counter() - t
     assert new < 1.5 * repeated
 
 
 def test_results_do_not_depend_on_the_cache():
-    lp = load_problem(SMOKE)
-    s = next(_random_schedules(lp, 1, seed=2))
-    fresh = simulate(lp.model, s, "full", elements=6, settle_s=1.0)
-    used = compile_model(lp.model, "full", 6)
-    for other in _random_schedules(lp, 10, seed=3):
-        simulate(lp.model, other, "full", compiled=used, settle_s=1.0)
-    again = simulate(lp.model, s, "full", compiled=used, settle_s=1.0)
+    problem = load_problem(SMOKE)
+    s = next(_random_schedules(problem, 1, seed=2))
+    fresh = simulate(problem.model, s, "full", elements=6, settle_s=1.0)
+    used = compile_model(problem.model, "full", 6)
+    for other in _random_schedules(problem, 10, seed=3):
+        simulate(problem.model, other, "full", compiled=used, settle_s=1.0)
+    again = simulate(problem.model, s, "full", compiled=used, settle_s=1.0)
     assert np.array_equal(fresh.states, again.states)
 
 
@@ -82,17 +82,17 @@ def test_velocity_held_drives_stay_exactly_on_their_reference():
     integrated reference acceleration)."""
     from seqopt.physics import profiles
 
-    lp = load_problem(SMOKE)
-    compiled = compile_model(lp.model, "full", 6)
+    problem = load_problem(SMOKE)
+    compiled = compile_model(problem.model, "full", 6)
     assert all(compiled.dyn.velocity_controlled)
-    for s in list(_random_schedules(lp, 3, seed=4)):
-        start = simulate(lp.model, s, "full", compiled=compiled, settle_s=1.0)
+    for s in list(_random_schedules(problem, 3, seed=4)):
+        start = simulate(problem.model, s, "full", compiled=compiled, settle_s=1.0)
         assert np.array_equal(start.drive_speed_m_s, start.drive_reference_m_s)
         for k, d in enumerate(s.drives):
             x = profiles.start_position_m(start.t_s, d.T0_s, d.T1_s, d.T2_s, d.Tf_s,
                                           d.creep_speed_m_s, d.speed_m_s, d.shape)
             assert np.max(np.abs(start.drive_distance_m[:, k] - x)) < 1e-9
-        stop = simulate(lp.model, s, "full", compiled=compiled, event="stop", settle_s=1.0)
+        stop = simulate(problem.model, s, "full", compiled=compiled, event="stop", settle_s=1.0)
         assert np.max(np.abs(stop.drive_speed_m_s - stop.drive_reference_m_s)) < 1e-12
         Ts = s.duration_s
         for k, d in enumerate(s.drives):

@@ -28,10 +28,10 @@ from seqopt.limits import Signals, signals_of_run
 from seqopt.physics import _math as m
 
 
-def reference_tension_N(lp) -> float:
+def reference_tension_N(problem) -> float:
     """The tension the objective and the NLP's force rows are normalised by: the take-up's
     span tension at rest, N."""
-    return float(lp.model.takeup.span_tension_at_rest_N)
+    return float(problem.model.takeup.span_tension_at_rest_N)
 
 
 @dataclass(frozen=True)
@@ -48,17 +48,17 @@ class ObjectiveTerm:
     signal: Callable
 
 
-def objective_terms(lp, running_tension_N: dict[str, np.ndarray] | None = None
+def objective_terms(problem, running_tension_N: dict[str, np.ndarray] | None = None
                     ) -> list[ObjectiveTerm]:
     """The problem's weighted terms (only those with a positive weight).
 
     ``running_tension_N``: per loading case, the element tensions at running speed (the
     statics), which ``oscillation`` measures deviations from; the signal of that term then
     takes the loading case as a second argument."""
-    w = lp.problem.objective
-    Tr = reference_tension_N(lp)
-    Ts = lp.problem.start.duration_s
-    duration_free = lp.problem.decision.min_duration_s is not None
+    w = problem.problem.objective
+    Tr = reference_tension_N(problem)
+    Ts = problem.problem.start.duration_s
+    duration_free = problem.problem.decision.min_duration_s is not None
     terms = []
     if w.peak_tension > 0:
         terms.append(ObjectiveTerm("peak_tension", w.peak_tension, "peak", "all",
@@ -84,14 +84,14 @@ def objective_terms(lp, running_tension_N: dict[str, np.ndarray] | None = None
     return terms
 
 
-def objective_of_runs(lp, runs, breakpoints_s) -> float:
+def objective_of_runs(problem, runs, breakpoints_s) -> float:
     """The objective evaluated on forward runs (one per loading case) of a schedule whose
     breakpoint rows are ``breakpoints_s`` (drives x [T0, T1, T2, Tf])."""
     from seqopt.statics import steady_tensions
 
     running = {r.mesh.loading: steady_tensions(r.mesh).element_tension_N for r in runs}
     total = 0.0
-    for term in objective_terms(lp, running):
+    for term in objective_terms(problem, running):
         if term.kind == "breakpoints":
             total += term.weight * max(float(term.signal(np.asarray(T, float)))
                                        for T in breakpoints_s)

@@ -10,7 +10,7 @@ from seqopt.optimise.solve import OptimisationResult
 from seqopt.schema.problem import LoadedProblem
 
 
-def metrics_document(lp: LoadedProblem, res: OptimisationResult) -> dict:
+def metrics_document(problem: LoadedProblem, res: OptimisationResult) -> dict:
     """``metrics.json``: the simulation contract of the forward check (first loading case
     at the top level, every case under ``cases``), plus ``solver`` and ``verification``."""
     cases = [r.metrics() for r in res.results]
@@ -19,15 +19,15 @@ def metrics_document(lp: LoadedProblem, res: OptimisationResult) -> dict:
     doc["solver"] = res.solver
     doc["verification"] = res.verification
     doc["objective_value"] = res.objective_value
-    doc["problem"] = lp.source
+    doc["problem"] = problem.source
     return doc
 
 
-def summary_markdown(lp: LoadedProblem, res: OptimisationResult) -> str:
+def summary_markdown(problem: LoadedProblem, res: OptimisationResult) -> str:
     v = res.verification
-    lines = [f"# Optimised start: {lp.model.meta.name}", "",
-             f"Problem `{lp.source}`, loading {', '.join(lp.problem.loading)}, "
-             f"{v['elements']} elements, start {lp.problem.start.duration_s:g} s.", "",
+    lines = [f"# Optimised start: {problem.model.meta.name}", "",
+             f"Problem `{problem.source}`, loading {', '.join(problem.problem.loading)}, "
+             f"{v['elements']} elements, start {problem.problem.start.duration_s:g} s.", "",
              "## Solver", "",
              "| round | elements | phases | intervals | status | iterations | build s | "
              "solve s | objective | forward check | then refined |",
@@ -61,27 +61,27 @@ def summary_markdown(lp: LoadedProblem, res: OptimisationResult) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_outputs(lp: LoadedProblem, res: OptimisationResult, out_dir, *, elements=None,
+def write_outputs(problem: LoadedProblem, res: OptimisationResult, out_dir, *, elements=None,
                   progress=False) -> list[Path]:
     """Render everything in memory, then write the files as one set (all or none, see
     :func:`seqopt.io.write_set`); returns their paths."""
     from seqopt.report import render_report, run_comparison, strategy_schedules
 
     try:
-        schedules, delays, source, notes = strategy_schedules(lp, elements=elements)
+        schedules, delays, source, notes = strategy_schedules(problem, elements=elements)
     except InputError as exc:  # drives too close for the wave delays on this mesh
-        schedules, delays, source, notes = strategy_schedules(lp, ["concurrent"],
+        schedules, delays, source, notes = strategy_schedules(problem, ["concurrent"],
                                                               elements=elements)
         notes = [*notes, f"the sequenced strategies are left out: {exc.reason}"]
     schedules = {**schedules, "optimised": res.schedule}
-    comp = run_comparison(lp, schedules, elements=elements, progress=progress, delays=delays,
+    comp = run_comparison(problem, schedules, elements=elements, progress=progress, delays=delays,
                           delays_source=source, notes=notes)
     files = render_report(comp, title=f"Optimised start against the strategies: "
-                                      f"{lp.model.meta.name}")
-    report = summary_markdown(lp, res) + "\n" + files.pop("comparison.md").decode("utf-8")
+                                      f"{problem.model.meta.name}")
+    report = summary_markdown(problem, res) + "\n" + files.pop("comparison.md").decode("utf-8")
     outputs = {"schedule.json": json_bytes(res.schedule.model_dump(mode="json",
                                                                    exclude_none=True)),
-               "metrics.json": json_bytes(metrics_document(lp, res)),
+               "metrics.json": json_bytes(metrics_document(problem, res)),
                **files,
                "report.md": report.encode("utf-8")}
     return write_set(Path(out_dir), outputs)

@@ -111,35 +111,35 @@ def ipopt_options(opt: SolverOptions, objective_scale: float, warm: bool) -> dic
     return opts
 
 
-def best_strategy(lp: LoadedProblem, compiled: dict, settle_s: float, log):
+def best_strategy(problem: LoadedProblem, compiled: dict, settle_s: float, log):
     """Simulate the strategies on the compiled cases; return (name, schedule, runs) of the
     best: fewest broken limits, then the lowest objective."""
     from seqopt.strategies import make_schedule, wave_delays
 
-    scheds = {"concurrent": lp.reference_schedule()}
+    scheds = {"concurrent": problem.reference_schedule()}
     delays = None
-    if len(lp.model.drives) > 1:
-        first = lp.problem.loading[0]
+    if len(problem.model.drives) > 1:
+        first = problem.problem.loading[0]
         try:
-            delays = [d.travel_time_s for d in wave_delays(lp.model, first,
+            delays = [d.travel_time_s for d in wave_delays(problem.model, first,
                                                            compiled[first].mesh.n_elements)]
         except SeqoptError as exc:  # a mesh too coarse to time the fronts
             log(f"  sequenced starts: no delays on this mesh ({exc})")
     if delays is not None:
         for name in ("sequenced-accel", "sequenced-breakaway"):
             try:
-                scheds[name] = make_schedule(lp.model, name, delays, lp.problem.start.duration_s)
+                scheds[name] = make_schedule(problem.model, name, delays, problem.problem.start.duration_s)
             except InputError as exc:  # a sequence that cannot close is no warm start
                 log(f"  {name}: not usable as a warm start ({exc})")
     ranked = []
-    shape = lp.problem.start.shape
+    shape = problem.problem.start.shape
     for name, sched in scheds.items():
         sched = sched.model_copy(update={"drives": [d.model_copy(update={"shape": shape})
                                                     for d in sched.drives]})
-        runs = [simulate(lp.model, sched, case, compiled=c, settle_s=settle_s)
+        runs = [simulate(problem.model, sched, case, compiled=c, settle_s=settle_s)
                 for case, c in compiled.items()]
-        broken = sum(len(check_limits(lp, r)) for r in runs)
-        value = objective_of_runs(lp, runs, breakpoint_rows(sched))
+        broken = sum(len(check_limits(problem, r)) for r in runs)
+        value = objective_of_runs(problem, runs, breakpoint_rows(sched))
         ranked.append((broken, value, name, sched, runs))
         log(f"  {name}: {broken} broken limits, objective {value:.4f}")
     ranked.sort(key=lambda r: (r[0], r[1]))
@@ -232,7 +232,7 @@ class _Solved:
     solve_time_s: float
 
 
-def peak_rows(lp, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOptions,
+def peak_rows(problem, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOptions,
               also: list[np.ndarray] | None = None) -> list[np.ndarray] | None:
     """Per case, where the peak tension's epigraph rows are imposed: the elements and points
     whose tension in the forward ``runs`` of ``schedule`` reaches ``peak_rows_fraction`` of
@@ -240,7 +240,7 @@ def peak_rows(lp, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOptions,
     each of their rows would only add the barrier's push on the peak and a row to every
     factorisation. The loop checks every point after a solve and adds any that passes the
     peak."""
-    if opt.peak_rows_fraction <= 0 or lp.problem.objective.peak_tension <= 0:
+    if opt.peak_rows_fraction <= 0 or problem.problem.objective.peak_tension <= 0:
         return None
     tau, _ = radau_matrices(opt.degree)
     t = point_layout(mesh, tau, opt.limit_points).times(mesh, breakpoint_rows(schedule))
@@ -253,7 +253,7 @@ def peak_rows(lp, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOptions,
     return masks
 
 
-def solve_nlp(lp, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOptions,
+def solve_nlp(problem, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOptions,
               warm: bool, stage: str, progress=None, rows=None, shifts=None) -> _Solved:
     """Build the NLP on ``mesh`` (its limits shifted by ``shifts``, see
     :func:`element_shifts`), start it at ``schedule`` and its forward ``runs``, and solve
@@ -261,7 +261,7 @@ def solve_nlp(lp, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs, opt
     import casadi as ca
 
     t0 = time.perf_counter()
-    nlp = StartNLP(lp, list(compiled.values()), mesh, schedule, opt, peak_rows=rows,
+    nlp = StartNLP(problem, list(compiled.values()), mesh, schedule, opt, peak_rows=rows,
                    limit_shifts=shifts)
     w0 = nlp.with_slacks(nlp.project(nlp.initial_guess(schedule, runs)))
     with _Interrupt() as interrupt:
@@ -294,7 +294,7 @@ def solve_nlp(lp, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs, opt
                    status, iters, build, solve_time)
 
 
-def verify(lp: LoadedProblem, sched: Schedule, colloc_peak_N: float,
+def verify(problem: LoadedProblem, sched: Schedule, colloc_peak_N: float,
            results: list[SimulationResult], opt: SolverOptions,
            agreement: list[SimulationResult] | None = None) -> dict:
     """Check forward runs of an optimum (one per case) against every limit and equal
@@ -303,7 +303,7 @@ def verify(lp: LoadedProblem, sched: Schedule, colloc_peak_N: float,
     the transcription in time, while the limits hold on the problem's mesh."""
     mismatches = []
     for r in results:
-        for v in check_limits(lp, r, tolerance=opt.limit_tolerance):
+        for v in check_limits(problem, r, tolerance=opt.limit_tolerance):
             mismatches.append({"case": r.mesh.loading, **v.as_dict()})
     forward_peak = max(float(r.element_tension_N.max()) for r in results)
     same_mesh_peak = max(float(r.element_tension_N.max()) for r in (agreement or results))
@@ -332,7 +332,7 @@ def verify(lp: LoadedProblem, sched: Schedule, colloc_peak_N: float,
     }
 
 
-def element_shifts(lp: LoadedProblem, mesh: PhaseMesh, schedule: Schedule, opt: SolverOptions,
+def element_shifts(problem: LoadedProblem, mesh: PhaseMesh, schedule: Schedule, opt: SolverOptions,
                    nlp_runs, target_runs) -> dict:
     """How much more margin each limit row of the NLP's coarser element mesh must keep at
     each of its points so that the limit holds on the problem's mesh.
@@ -361,7 +361,7 @@ def element_shifts(lp: LoadedProblem, mesh: PhaseMesh, schedule: Schedule, opt: 
         case = rc.mesh.loading
         sig_c, sig_t = signals_of_run(rc), signals_of_run(rt)
         t = rc.t_s
-        for i, (pc, pt) in enumerate(zip(path_limits(lp, rc.mesh), path_limits(lp, rt.mesh))):
+        for i, (pc, pt) in enumerate(zip(path_limits(problem, rc.mesh), path_limits(problem, rt.mesh))):
             mc = np.asarray(pc.margin(sig_c), float) / pc.size[:, None]
             mt = np.asarray(pt.margin(sig_t), float) / pt.size[:, None]
             mt = np.vstack([np.interp(t, rt.t_s, row) for row in mt])
@@ -379,22 +379,22 @@ def element_shifts(lp: LoadedProblem, mesh: PhaseMesh, schedule: Schedule, opt: 
     return out
 
 
-def check_feasible_at_rest(lp: LoadedProblem) -> None:
+def check_feasible_at_rest(problem: LoadedProblem) -> None:
     """Limits that the belt breaks before it moves make the problem infeasible: say so
     before any solve."""
     from seqopt.model.mesh import build_mesh
     from seqopt.model.rest import rest_tensions_N
 
-    lim = lp.problem.limits
-    for case in lp.problem.loading:
-        rest = rest_tensions_N(build_mesh(lp.model, case, lp.problem.elements))
+    lim = problem.problem.limits
+    for case in problem.problem.loading:
+        rest = rest_tensions_N(build_mesh(problem.model, case, problem.problem.elements))
         if lim.min_tension_N is not None and rest.min() < lim.min_tension_N:
-            raise InputError(lp.source, "limits.min_tension_N",
+            raise InputError(problem.source, "limits.min_tension_N",
                              f"{lim.min_tension_N:.0f} N is above the belt's tension at rest "
                              f"({rest.min():.0f} N, loading '{case}'): no schedule can meet it")
-        if rest.max() > lp.max_tension_N:
-            raise InputError(lp.source, "limits.max_tension_N",
-                             f"{lp.max_tension_N:.0f} N is below the belt's tension at rest "
+        if rest.max() > problem.max_tension_N:
+            raise InputError(problem.source, "limits.max_tension_N",
+                             f"{problem.max_tension_N:.0f} N is below the belt's tension at rest "
                              f"({rest.max():.0f} N, loading '{case}'): no schedule can meet it")
 
 
@@ -492,18 +492,18 @@ def _round_of(solved: _Solved, elements: int, mesh: PhaseMesh, passed: bool | No
                  objective=nlp.objective_value(solved.w), forward_passed=passed)
 
 
-def _best_shape(lp, elements, opt, progress, log, t_start, scenarios=None
+def _best_shape(problem, elements, opt, progress, log, t_start, scenarios=None
                 ) -> OptimisationResult:
     """The loop once per S-curve shape of ``decision.shapes``; the best verified optimum
     (else the lowest objective) stands, the others are named in its notes."""
     from copy import copy
 
     results = []
-    for shape in lp.problem.decision.shapes:
-        one = copy(lp)
-        one.problem = lp.problem.model_copy(update={
-            "start": lp.problem.start.model_copy(update={"shape": shape}),
-            "decision": lp.problem.decision.model_copy(update={"shapes": None})})
+    for shape in problem.problem.decision.shapes:
+        one = copy(problem)
+        one.problem = problem.problem.model_copy(update={
+            "start": problem.problem.start.model_copy(update={"shape": shape}),
+            "decision": problem.problem.decision.model_copy(update={"shapes": None})})
         log(f"S-curve shape {shape}")
         results.append((shape, optimise(one, elements, options=opt, progress=progress,
                                         log=log, scenarios=scenarios)))
@@ -518,10 +518,10 @@ def _best_shape(lp, elements, opt, progress, log, t_start, scenarios=None
     return best
 
 
-def optimise(lp: LoadedProblem, elements: int | None = None, *,
+def optimise(problem: LoadedProblem, elements: int | None = None, *,
              options: SolverOptions | None = None, progress=None, log=None,
              scenarios=None) -> OptimisationResult:
-    """Optimise the start schedule of ``lp`` (see the module docstring).
+    """Optimise the start schedule of ``problem`` (see the module docstring).
 
     ``elements``: the problem's mesh (default the problem's or the model's); ``options``:
     the solver options (default the problem's ``[solver]``); with ``decision.shapes`` the
@@ -530,21 +530,21 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
     step of the loop. ``scenarios``: more parameter scenarios the one schedule must serve
     (robust optimisation), label -> (model, its loading cases), models with the problem's
     drives: each scenario's cases join the problem's in the NLP, the warm start's ranking
-    and the forward check, under the limits of ``lp``, as cases labelled ``"case @
+    and the forward check, under the limits of ``problem``, as cases labelled ``"case @
     label"``."""
     t_start = time.perf_counter()
     log = log or (lambda msg: None)
-    opt = options or lp.problem.solver
-    pb = lp.problem
-    check_feasible_at_rest(lp)
+    opt = options or problem.problem.solver
+    pb = problem.problem
+    check_feasible_at_rest(problem)
     if pb.decision.shapes:
-        return _best_shape(lp, elements, opt, progress, log, t_start, scenarios)
+        return _best_shape(problem, elements, opt, progress, log, t_start, scenarios)
     settle = pb.decision.settle_s
     shape = pb.start.shape
-    shapes = (shape,) * len(lp.model.drives)
+    shapes = (shape,) * len(problem.model.drives)
 
     def compiled_for(n):
-        out = {case: compile_model(lp.model, case, n, shapes=shapes) for case in pb.loading}
+        out = {case: compile_model(problem.model, case, n, shapes=shapes) for case in pb.loading}
         for label, (model, cases) in (scenarios or {}).items():
             for case in cases:
                 c = compile_model(model, case, n, shapes=shapes)
@@ -561,11 +561,11 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
     def run_all(sched, compiled):
         nonlocal forward_runs
         forward_runs += len(compiled)
-        return [simulate(lp.model, sched, case, compiled=c, settle_s=settle)
+        return [simulate(problem.model, sched, case, compiled=c, settle_s=settle)
                 for case, c in compiled.items()]
 
     log(f"warm start from the strategies ({n_nlp} elements)")
-    warm_name, sched, runs = best_strategy(lp, nlp_c, settle, log)
+    warm_name, sched, runs = best_strategy(problem, nlp_c, settle, log)
     forward_runs += 3 * len(nlp_c)
     T = breakpoint_rows(sched)
     mesh = PhaseMesh.from_breakpoints(T, pb.start.duration_s, pb.start.duration_s + settle,
@@ -581,9 +581,9 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
         # the first loading case alone, then every case from its optimum
         first = next(iter(nlp_c))
         stage = f"continuation ({first} alone, {n_nlp} elements)"
-        solved = solve_nlp(lp, {first: nlp_c[first]}, mesh, sched, runs[:1], opt, warm=False,
+        solved = solve_nlp(problem, {first: nlp_c[first]}, mesh, sched, runs[:1], opt, warm=False,
                            stage=stage, progress=progress,
-                           rows=peak_rows(lp, mesh, sched, runs[:1], opt))
+                           rows=peak_rows(problem, mesh, sched, runs[:1], opt))
         rounds.append(_round_of(solved, n_nlp, mesh, None))
         rounds[-1].refined = "loading: every case"
         log(f"  {stage}: {solved.status} in {solved.iterations} iterations "
@@ -595,9 +595,9 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
         warm = True
     for r in range(opt.max_rounds):
         stage = f"round {r + 1} ({n_nlp} elements)"
-        rows = peak_rows(lp, mesh, sched, runs, opt, also=extra_rows)
+        rows = peak_rows(problem, mesh, sched, runs, opt, also=extra_rows)
         try:
-            solved = solve_nlp(lp, nlp_c, mesh, sched, runs, opt, warm=warm or r > 0,
+            solved = solve_nlp(problem, nlp_c, mesh, sched, runs, opt, warm=warm or r > 0,
                                stage=stage, progress=progress, rows=rows, shifts=shifts)
         except ComputationError as exc:
             if best is None:
@@ -618,12 +618,12 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
         found = nlp.schedule_of(w)
         peak = nlp.collocation_peak_N(w)
         runs = run_all(found, nlp_c)
-        ver_nlp = verify(lp, found, peak, runs, opt)
+        ver_nlp = verify(problem, found, peak, runs, opt)
         if nlp_c is target:
             results, ver = runs, ver_nlp
         else:
             results = run_all(found, target)
-            ver = verify(lp, found, peak, results, opt, agreement=runs)
+            ver = verify(problem, found, peak, results, opt, agreement=runs)
         value = nlp.objective_value(w)
         rounds.append(_round_of(solved, n_nlp, mesh, ver["passed"]))
         log(f"  {stage}: {solved.status} in {solved.iterations} iterations "
@@ -669,7 +669,7 @@ def optimise(lp: LoadedProblem, elements: int | None = None, *,
             mesh, what = _refine_in_time(nlp, w, mesh, groups, runs, opt, ver_nlp)
             rounds[-1].refined = what
         if shifts is not None:  # on the next mesh, from this optimum
-            shifts = element_shifts(lp, mesh, found, opt, runs, results)
+            shifts = element_shifts(problem, mesh, found, opt, runs, results)
         log(f"  then {rounds[-1].refined}")
     if best is not None:
         value, sched, ver, results = best

@@ -227,7 +227,7 @@ class StartNLP:
     mesh times are the points' initial times (the warm start).
     """
 
-    def __init__(self, lp, cases: list[CompiledModel], mesh: PhaseMesh, reference: Schedule,
+    def __init__(self, problem, cases: list[CompiledModel], mesh: PhaseMesh, reference: Schedule,
                  options, peak_rows: list[np.ndarray] | None = None,
                  limit_shifts: dict | None = None):
         """``peak_rows``: per case, a boolean mask (elements x points, collocation points
@@ -243,15 +243,15 @@ class StartNLP:
         self._eval = None
 
         self.ca = ca
-        self.lp, self.pb, self.opt = lp, lp.problem, options
+        self.problem, self.pb, self.opt = problem, problem.problem, options
         self.mesh = mesh
         self.degree = options.degree
         self.tau, self.C = radau_matrices(self.degree)
         self.Ts = self.pb.start.duration_s
         self.vc = self.pb.start.creep_speed_m_s
-        self.v = lp.speed_m_s
+        self.v = problem.speed_m_s
         self.shape = reference.drives[0].shape
-        self.Tr = reference_tension_N(lp)
+        self.Tr = reference_tension_N(problem)
         self.drive_names = cases[0].mesh.drive_names
         self.K = len(self.drive_names)
         self.reference = reference
@@ -437,8 +437,8 @@ class StartNLP:
         max_T0 = d.max_T0_s if d.max_T0_s is not None else 0.5 * Ts
         creep = self.vc > 0
         # the decision's minimum durations and what the acceleration and jerk limits need
-        own_min = {(0, 1): self.lp.shortest_ramp_s if creep else 0.0, (1, 2): 0.0,
-                   (2, 3): self.lp.shortest_s_curve_s(self.shape)}
+        own_min = {(0, 1): self.problem.shortest_ramp_s if creep else 0.0, (1, 2): 0.0,
+                   (2, 3): self.problem.shortest_s_curve_s(self.shape)}
         groups = self.mesh.groups
         G = [self.T_sym[p] for p in range(len(groups))]
         own_pairs = [((k, j), (k, j + 1)) for k in range(self.K) for j in range(3)]
@@ -607,10 +607,10 @@ class StartNLP:
 
     def _limits(self):
         self.slacks = []
-        terms = {t.name for t in objective_terms(self.lp)}
+        terms = {t.name for t in objective_terms(self.problem)}
         for case in self.cases:
             loading = case.compiled.mesh.loading
-            for i, pl in enumerate(path_limits(self.lp, case.compiled.mesh)):
+            for i, pl in enumerate(path_limits(self.problem, case.compiled.mesh)):
                 if not pl.imposed:
                     continue
                 if pl.name == "max_tension" and "peak_tension" in terms:
@@ -640,7 +640,7 @@ class StartNLP:
         f = 0
         self.peaks = {}
         settle = [np.nonzero(self.col_phase == self.mesh.n_phases - 1)[0] for _ in self.cases]
-        for term in objective_terms(self.lp, running):
+        for term in objective_terms(self.problem, running):
             if term.kind == "breakpoints":
                 top = self._variable(term.name, 1, self.Ts, -np.inf, np.inf)
                 for T in self.T:
@@ -648,7 +648,7 @@ class StartNLP:
                 f = f + term.weight * top
                 continue
             if term.kind == "peak":
-                bound = self.lp.max_tension_N / self.Tr if term.name == "peak_tension" else np.inf
+                bound = self.problem.max_tension_N / self.Tr if term.name == "peak_tension" else np.inf
                 top = self._variable(term.name, 1, 1.0, -np.inf, bound)
                 self.peaks[term.name] = top
                 at = self._at_every_point(self._interval_copies(term.name, top, 1.0))
@@ -771,7 +771,7 @@ class StartNLP:
     def schedule_of(self, w, strategy: str = "optimised") -> Schedule:
         # IPOPT holds bounds to within its tolerance: -1e-9 s is a start at 0
         T = np.clip(self.breakpoints_of(w), 0.0, self.Ts)
-        return schedule_of_breakpoints(self.lp.model.meta.name, self.drive_names,
+        return schedule_of_breakpoints(self.problem.model.meta.name, self.drive_names,
                                        T, self.Ts, self.vc, self.v,
                                        self.shape, strategy)
 
