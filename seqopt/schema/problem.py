@@ -73,8 +73,8 @@ class Objective(Strict):
       tension (the take-up's span tension);
     * ``oscillation``: mean squared tension deviation from the running tension over the
       settle window after the start, normalised the same way;
-    * ``reversal``: squared traction below zero, summed over drives and time, over the
-      reference tension squared;
+    * ``reversal``: the mean squared traction below zero over drives and instants, over
+      the reference tension squared;
     * ``peak_traction``: the highest drive traction over the reference tension (with one
       drive, the peak drive torque over its radius);
     * ``start_time``: the start duration over the problem's ``start.duration_s`` when the
