@@ -8,16 +8,17 @@ then its simulations. Measured, on ``--points`` points of ``--problem``:
 * ``direct_s``: the simulator called in a loop in this process, each loading case
   compiled once (what a worker does), each point's schedule simulated on every case;
 * ``sweep_s`` for each worker count: :func:`seqopt.sweep.run_sweep` on a LocalCluster
-  of that many worker processes, from the submission of the points to the last record
+  of that many worker processes (:func:`seqopt.sweep.run.local_cluster`), from the submission of the points to the last record
   saved (the cluster started and its workers' imports done beforehand; each worker's
   compilation counted);
 * ``speedup``: ``sweep_s`` of one worker over that of two (goal at least 1.7);
 * ``overhead_fraction``: one worker's ``sweep_s`` less ``direct_s``, over ``direct_s``:
   what the sweep adds per point (the point's model and problem built and validated from
   documents, its limit margins and metrics, the task's dispatch and result, the point's
-  file written atomically), goal at most 0.05.
+  file written atomically) and, spread over the points, once per sweep (the client's
+  connection, the work sent to the workers, the points folder), goal at most 0.05.
 
-    python benchmarks/bench_sweep.py                          # 1 km problem, 40 elements
+    python benchmarks/bench_sweep.py                # 1 km problem, 40 elements, 32 points
     python benchmarks/bench_sweep.py --problem tests/data/smoke_problem.toml \\
         --elements 8 --points 4 --json                        # the smoke version
 
@@ -28,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import logging
 import sys
 import tempfile
 import time
@@ -70,20 +70,26 @@ def direct(lp, durations: list[float], elements: int) -> float:
 
 
 def _warm():
-    import seqopt.simulate  # noqa: F401 - the imports a worker's first task would pay
+    """The imports a worker's first point would pay (the direct loop's process has them)."""
+    import seqopt.limits  # noqa: F401
+    import seqopt.schema.problem  # noqa: F401
+    import seqopt.simulate  # noqa: F401
+    import seqopt.statics  # noqa: F401
+    import seqopt.strategies  # noqa: F401
+    import seqopt.sweep.params  # noqa: F401
     import seqopt.sweep.worker  # noqa: F401
 
 
 def swept(sweep_file: Path, workers: int) -> dict:
     """One sweep on a fresh LocalCluster of ``workers`` processes (see the docstring)."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     from seqopt.sweep import load_sweep, run_sweep
+    from seqopt.sweep.run import local_cluster
 
     loaded = load_sweep(sweep_file)
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                      dashboard_address=":0", silence_logs=logging.ERROR) as cluster, \
-            Client(cluster) as client, tempfile.TemporaryDirectory() as out:
+    with local_cluster(workers) as cluster, Client(cluster) as client, \
+            tempfile.TemporaryDirectory() as out:
         client.run(_warm)
         t0 = time.perf_counter()
         outcome = run_sweep(loaded, Path(out) / "sweep", scheduler=cluster.scheduler_address,
@@ -99,7 +105,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--problem", default="robinson2016_pouch_1km")
     ap.add_argument("--elements", type=int, default=40)
-    ap.add_argument("--points", type=int, default=16)
+    ap.add_argument("--points", type=int, default=32)
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     args = ap.parse_args(argv)
 

@@ -33,12 +33,9 @@ PROBLEM = DATA / "smoke_problem.toml"
 @pytest.fixture(scope="module")
 def scheduler():
     """A LocalCluster of two worker processes, one thread each, for the module."""
-    from distributed import LocalCluster
+    from seqopt.sweep.run import local_cluster
 
-    import logging
-
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=":0", silence_logs=logging.ERROR) as cluster:
+    with local_cluster(2) as cluster:
         yield cluster.scheduler_address
 
 

@@ -3,6 +3,7 @@ only meaningful at full size on an idle machine)."""
 
 import json
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -14,7 +15,8 @@ def test_sweep_benchmark_smoke():
     r = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_sweep.py"),
                         "--problem", str(ROOT / "tests" / "data" / "smoke_problem.toml"),
                         "--elements", "8", "--points", "4", "--json"],
-                       capture_output=True, text=True, check=True, cwd=ROOT)
+                       capture_output=True, text=True, check=True, cwd=ROOT,
+                       env={**os.environ, "PYTHONPATH": str(ROOT)})  # this checkout's seqopt
     out = json.loads(r.stdout)
     assert out["points"] == 4 and [run["workers"] for run in out["runs"]] == [1, 2]
     for run in out["runs"]:

@@ -157,13 +157,32 @@ def _sigint_ignored():
 
 
 @contextmanager
+def local_cluster(workers: int | None = None):
+    """A ``LocalCluster`` of ``workers`` worker processes (default: the machine's cores)
+    with one thread each, SIGINT ignored (see :func:`_sigint_ignored`) and no statistical
+    profiler, closed after the block."""
+    import dask
+    from distributed import LocalCluster
+
+    n = workers or os.cpu_count() or 1
+    # the workers' statistical profiler samples every thread's stack each 10 ms: about 8 %
+    # of a point's time, for a dashboard nobody looks at here
+    with _sigint_ignored(), dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=logging.ERROR)
+    try:
+        yield cluster
+    finally:
+        cluster.close()
+
+
+@contextmanager
 def dask_client(scheduler: str | None = None, workers: int | None = None,
                 connect_timeout_s: float = 20.0):
     """A ``distributed.Client``: of the scheduler at ``scheduler`` (an address such as
     ``tcp://host:8786``, given up after ``connect_timeout_s``), else of a new
-    ``LocalCluster`` of ``workers`` worker processes (default: the machine's cores) with
-    one thread each, closed after the block."""
-    from distributed import Client, LocalCluster
+    :func:`local_cluster` of ``workers`` processes, closed after the block."""
+    from distributed import Client
 
     if scheduler is not None:
         try:
@@ -177,18 +196,8 @@ def dask_client(scheduler: str | None = None, workers: int | None = None,
         finally:
             client.close()
         return
-    n = workers or os.cpu_count() or 1
-    with _sigint_ignored():  # inherited by the worker processes: the client handles Ctrl-C
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.ERROR)
-    try:
-        client = Client(cluster)
-        try:
-            yield client
-        finally:
-            client.close()
-    finally:
-        cluster.close()
+    with local_cluster(workers) as cluster, Client(cluster) as client:
+        yield client
 
 
 def _failed(index: int, values: dict, digest: str, exc: BaseException) -> dict:
