@@ -11,6 +11,8 @@ then its simulations. Measured, on ``--points`` points of ``--problem``:
   of that many worker processes (:func:`seqopt.sweep.run.local_cluster`), from the submission of the points to the last record
   saved (the cluster started and its workers' imports done beforehand; each worker's
   compilation counted);
+* ``worker_busy_s``: the points' own wall times on the workers, summed (what is left of
+  ``sweep_s`` times the workers is dispatch, transfer and waiting);
 * ``speedup``: ``sweep_s`` of one worker over that of two (goal at least 1.7);
 * ``overhead_fraction``: one worker's ``sweep_s`` less ``direct_s``, over ``direct_s``:
   what the sweep adds per point (the point's model and problem built and validated from
@@ -98,6 +100,7 @@ def swept(sweep_file: Path, workers: int) -> dict:
     bad = [r for r in outcome.records if r["status"] != "ok"]
     return {"workers": workers, "sweep_s": wall, "points_not_ok": len(bad),
             "per_point_s": wall / len(outcome.records),
+            "worker_busy_s": sum(r["wall_time_s"] for r in outcome.records),
             "compiled": sum(r["compiled"] for r in outcome.records)}
 
 
@@ -133,7 +136,8 @@ def main(argv=None) -> int:
     print(f"  direct: {direct_s:.2f} s ({out['direct_per_point_s']:.3f} s per point)")
     for r in runs:
         print(f"  sweep, {r['workers']} worker(s): {r['sweep_s']:.2f} s "
-              f"({r['per_point_s']:.3f} s per point, {r['compiled']} model(s) compiled)")
+              f"({r['per_point_s']:.3f} s per point, {r['compiled']} model(s) compiled; "
+              f"the workers busy with points for {r['worker_busy_s']:.2f} s in all)")
     print(f"  speed-up of two workers over one: {out['speedup']:.2f} (goal >= 1.7)")
     print(f"  overhead per point: {out['overhead_per_point_s'] * 1e3:.1f} ms, "
           f"{100 * out['overhead_fraction']:.1f} % of a direct point (goal <= 5 %)")

@@ -104,9 +104,13 @@ def run_metrics(lp, results, tolerance: float) -> dict:
     margins: dict[str, float] = {}
     broken = 0
     for r in results:
-        for name, m in limit_margins(lp, r).items():
+        run = limit_margins(lp, r)
+        for name, m in run.items():
             margins[name] = min(margins.get(name, math.inf), m)
-        broken += len(check_limits(lp, r, tolerance))
+        # check_limits breaks a limit where its least margin is below -tolerance, the
+        # same margins: a run whose margins all pass has none to count
+        if run and min(run.values()) < -tolerance:
+            broken += len(check_limits(lp, r, tolerance))
     slips = [np.nanmax(r.drive_slip_fraction) for r in results
              if not np.all(np.isnan(r.drive_slip_fraction))]
     out = {
