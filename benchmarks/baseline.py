@@ -270,7 +270,8 @@ def _start_point(problem, stage: _Stage, log):
     if delays is not None:
         for name in ("sequenced-accel", "sequenced-breakaway"):
             try:
-                scheds[name] = make_schedule(problem.model, name, delays, problem.problem.start.duration_s)
+                scheds[name] = make_schedule(problem.model, name, delays,
+                                             problem.problem.start.duration_s)
             except InputError as exc:
                 log(f"  {name}: not usable as a start ({exc})")
     ranked = []

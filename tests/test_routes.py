@@ -29,7 +29,8 @@ def _converges_verifies_and_improves(problem):
     assert {r.mesh.loading for r in res.results} == set(problem.problem.loading)
     for r in res.results:
         assert not check_limits(problem, r, tolerance=problem.problem.solver.limit_tolerance)
-    compiled = {case: compile_model(problem.model, case, v["elements"]) for case in problem.problem.loading}
+    compiled = {case: compile_model(problem.model, case, v["elements"])
+                for case in problem.problem.loading}
     _name, _sched, runs = best_strategy(problem, compiled, problem.problem.decision.settle_s,
                                         lambda m: None)
     warm = objective_of_runs(problem, runs, breakpoint_rows(_sched))

@@ -128,7 +128,8 @@ def best_strategy(problem: LoadedProblem, compiled: dict, settle_s: float, log):
     if delays is not None:
         for name in ("sequenced-accel", "sequenced-breakaway"):
             try:
-                scheds[name] = make_schedule(problem.model, name, delays, problem.problem.start.duration_s)
+                scheds[name] = make_schedule(problem.model, name, delays,
+                                             problem.problem.start.duration_s)
             except InputError as exc:  # a sequence that cannot close is no warm start
                 log(f"  {name}: not usable as a warm start ({exc})")
     ranked = []
@@ -253,8 +254,9 @@ def peak_rows(problem, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOpt
     return masks
 
 
-def solve_nlp(problem, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOptions,
-              warm: bool, stage: str, progress=None, rows=None, shifts=None) -> _Solved:
+def solve_nlp(problem, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs,
+              opt: SolverOptions, warm: bool, stage: str, progress=None, rows=None,
+              shifts=None) -> _Solved:
     """Build the NLP on ``mesh`` (its limits shifted by ``shifts``, see
     :func:`element_shifts`), start it at ``schedule`` and its forward ``runs``, and solve
     it; raise :class:`ComputationError` if IPOPT does not converge."""
@@ -361,7 +363,8 @@ def element_shifts(problem: LoadedProblem, mesh: PhaseMesh, schedule: Schedule, 
         case = rc.mesh.loading
         sig_c, sig_t = signals_of_run(rc), signals_of_run(rt)
         t = rc.t_s
-        for i, (pc, pt) in enumerate(zip(path_limits(problem, rc.mesh), path_limits(problem, rt.mesh))):
+        for i, (pc, pt) in enumerate(zip(path_limits(problem, rc.mesh),
+                                         path_limits(problem, rt.mesh))):
             mc = np.asarray(pc.margin(sig_c), float) / pc.size[:, None]
             mt = np.asarray(pt.margin(sig_t), float) / pt.size[:, None]
             mt = np.vstack([np.interp(t, rt.t_s, row) for row in mt])

@@ -227,8 +227,8 @@ class StartNLP:
     mesh times are the points' initial times (the warm start).
     """
 
-    def __init__(self, problem, cases: list[CompiledModel], mesh: PhaseMesh, reference: Schedule,
-                 options, peak_rows: list[np.ndarray] | None = None,
+    def __init__(self, problem, cases: list[CompiledModel], mesh: PhaseMesh,
+                 reference: Schedule, options, peak_rows: list[np.ndarray] | None = None,
                  limit_shifts: dict | None = None):
         """``peak_rows``: per case, a boolean mask (elements x points, collocation points
         then extra points) of the instants where a peak term's epigraph rows are imposed;
@@ -648,7 +648,8 @@ class StartNLP:
                 f = f + term.weight * top
                 continue
             if term.kind == "peak":
-                bound = self.problem.max_tension_N / self.Tr if term.name == "peak_tension" else np.inf
+                bound = (self.problem.max_tension_N / self.Tr if term.name == "peak_tension"
+                         else np.inf)
                 top = self._variable(term.name, 1, 1.0, -np.inf, bound)
                 self.peaks[term.name] = top
                 at = self._at_every_point(self._interval_copies(term.name, top, 1.0))
