@@ -213,10 +213,12 @@ def reference_schedule(spec: WorkSpec) -> dict:
         sched = strategy_schedule(spec, lp)
         rec["source"] = f"strategy {task.strategy} on the base model"
     else:
+        from seqopt.api import limit_blas_threads
         from seqopt.optimise.solve import optimise
 
         scenarios = scenario_problems(spec) or None
-        res = optimise(lp, spec.sweep.elements, scenarios=scenarios)
+        with limit_blas_threads(1):  # reproducible iterates on any worker, as the command has
+            res = optimise(lp, spec.sweep.elements, scenarios=scenarios)
         sched = res.schedule
         v = res.verification
         rec.update(objective=_finite(res.objective_value), verified=bool(v["passed"]),
@@ -278,10 +280,12 @@ def evaluate_point(spec: WorkSpec, index: int, values: dict, schedule_doc: dict 
 
 
 def _optimise_point(spec: WorkSpec, lp) -> dict:
+    from seqopt.api import limit_blas_threads
     from seqopt.optimise.solve import optimise
 
     t0 = time.perf_counter()
-    res = optimise(lp, spec.sweep.elements)
+    with limit_blas_threads(1):  # reproducible iterates on any worker, as the command has
+        res = optimise(lp, spec.sweep.elements)
     metrics = run_metrics(lp, res.results, spec.sweep.task.limit_tolerance)
     metrics.update(objective=_finite(res.objective_value),
                    iterations=int(res.solver["iterations"]),
