@@ -159,15 +159,21 @@ def _sigint_ignored():
 @contextmanager
 def local_cluster(workers: int | None = None):
     """A ``LocalCluster`` of ``workers`` worker processes (default: the machine's cores)
-    with one thread each, SIGINT ignored (see :func:`_sigint_ignored`) and no statistical
-    profiler, closed after the block."""
+    with one thread each, SIGINT ignored (see :func:`_sigint_ignored`), no statistical
+    profiler and glibc's own memory-trim threshold, closed after the block."""
     import dask
     from distributed import LocalCluster
 
     n = workers or os.cpu_count() or 1
     # the workers' statistical profiler samples every thread's stack each 10 ms: about 8 %
-    # of a point's time, for a dashboard nobody looks at here
-    with _sigint_ignored(), dask.config.set({"distributed.worker.profile.enabled": False}):
+    # of a point's time, for a dashboard nobody looks at here. The nanny's
+    # MALLOC_TRIM_THRESHOLD_ (64 KiB) fixes glibc's thresholds, so that every array of a
+    # simulation above them is mapped and unmapped anew: a point ran about 20 % slower
+    # with it; the workers keep glibc's own, adaptive thresholds instead
+    environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()
+               if k != "MALLOC_TRIM_THRESHOLD_"}
+    with _sigint_ignored(), dask.config.set({"distributed.worker.profile.enabled": False,
+                                             "distributed.nanny.pre-spawn-environ": environ}):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                dashboard_address=":0", silence_logs=logging.ERROR)
     try:
