@@ -1069,7 +1069,7 @@ class StrategyComparison(_Plots, _Document):
 def _schedule_dict(problem: LoadedProblem, schedules) -> dict[str, Schedule]:
     out = {}
     for label, s in schedules.items():
-        out[str(label)] = load_schedule(s, problem.model).schedule
+        out[str(label)] = load_schedule(s, problem.model).schedule.check_start(str(s))
     return out
 
 

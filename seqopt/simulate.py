@@ -416,9 +416,12 @@ def simulate(model: ConveyorModel, schedule: Schedule, loading: str = "empty",
              event: str = "start", at_s: float | None = None, elements: int | None = None,
              settle_s: float = 5.0, sample_dt_s: float = 0.02, rtol: float = 1e-6,
              atol: float = 1e-6, compiled: CompiledModel | None = None) -> SimulationResult:
-    """Simulate ``schedule`` on ``model`` from rest for one loading case and event."""
+    """Simulate ``schedule`` on ``model`` from rest for one loading case and event.
+
+    ``schedule`` is a start (:meth:`Schedule.check_start`): the run begins at rest, and a
+    stop (``event="stop"``) plays the start mirrored."""
     t_wall = time.perf_counter()
-    schedule = schedule.for_model(model)
+    schedule = schedule.check_start().for_model(model)
     if settle_s < 0:
         raise InputError("", "settle_s", "must not be negative")
     if compiled is None:

@@ -43,6 +43,24 @@ def test_simulate_bad_schedule_is_one_line(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize("command", ["simulate", "compare"])
+def test_a_stop_schedule_is_not_run_as_a_start(tmp_path, command):
+    start = json.loads(run("schedule", "robinson2016_site_64m", "--strategy", "concurrent",
+                           "--json").stdout)
+    stop = tmp_path / "stop.json"
+    stop.write_text(json.dumps({**start, "kind": "stop"}))
+    out = tmp_path / "o"
+    if command == "simulate":
+        args = ["simulate", "robinson2016_site_64m", "--schedule", str(stop)]
+    else:
+        args = ["compare", "robinson2016_site_64m", "--strategies", "concurrent",
+                "--schedule", str(stop)]
+    r = run(*args, "--out", str(out), check=False)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "kind" in r.stderr and "stop" in r.stderr
+    assert not out.exists()
+
+
 def test_delays_json():
     r = run("delays", "robinson2016_pouch_1km", "--elements", "100", "--json")
     d = json.loads(r.stdout)["delays"]

@@ -224,7 +224,7 @@ def schedule_files(problem: LoadedProblem, paths: list[str | Path],
     path where two names clash or a name is already ``taken``)."""
     out = {}
     for path in paths:
-        sched = load_schedule(path).for_model(problem.model, str(path))
+        sched = load_schedule(path).check_start(str(path)).for_model(problem.model, str(path))
         label = Path(path).stem
         if label in out or label in taken:
             label = str(path)

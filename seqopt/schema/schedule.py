@@ -92,6 +92,18 @@ class Schedule(Strict):
     objective_value: float | None = None
     delays_s: list[float] | None = None
 
+    def check_start(self, source: str = "") -> "Schedule":
+        """This schedule, if it is a start; a stop schedule is an :class:`InputError`
+        naming ``kind``: simulations, comparisons and the optimiser run starts (a stop is
+        the start's mirror), and a stop schedule run as a start would move the belt on
+        its mirrored breakpoints."""
+        if self.kind != "start":
+            raise InputError(source, "kind",
+                             f"a '{self.kind}' schedule cannot be run as a start (a stop is "
+                             f"the start's mirror, event 'stop'); a stop schedule is for "
+                             f"'seqopt export --stop'")
+        return self
+
     @field_validator("drives")
     @classmethod
     def _names_once(cls, drives: list[DriveProfile]) -> list[DriveProfile]:
