@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import json
 import os
+from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -390,12 +391,13 @@ def _model_limits(model: ConveyorModel, loading: str, duration_s: float) -> Load
     return LoadedProblem(problem, model, model.meta.name)
 
 
-class _Plots:
+class _Plots(ABC):
     """The comparison figures of :mod:`seqopt.report.figures` for a result's runs; a
     subclass gives ``_comparison()`` and the default loading case."""
 
+    @abstractmethod
     def _comparison(self) -> Comparison:
-        raise NotImplementedError
+        """The result's runs as a :class:`~seqopt.report.compare.Comparison`."""
 
     def _case(self, loading: str | None) -> str:
         comp = self._comparison()
@@ -456,11 +458,12 @@ class _Plots:
         return figures.drive_speeds(self._comparison())
 
 
-class _Document:
+class _Document(ABC):
     """``to_json()`` of a result's ``to_dict()``."""
 
+    @abstractmethod
     def to_dict(self) -> dict:
-        raise NotImplementedError
+        """The result as the JSON document the command line writes."""
 
     def to_json(self, indent: int | None = 1) -> str:
         """:meth:`to_dict` as JSON text (NaN refused, never written)."""

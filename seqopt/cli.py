@@ -17,6 +17,7 @@ import argparse  # noqa: E402
 import json  # noqa: E402
 import sys  # noqa: E402
 
+from seqopt.argtypes import bounded_float  # noqa: E402
 from seqopt.errors import SeqoptError  # noqa: E402
 
 # interpreter start-up and imports before main() runs, counted in reported wall times
@@ -427,16 +428,7 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def _fraction(text: str) -> float:
-    import math
-
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
-    if not (math.isfinite(value) and 0 < value <= 1):
-        raise argparse.ArgumentTypeError(f"{text} is not a fraction in (0, 1]")
-    return value
+_fraction = bounded_float(0.0, 1.0, "a fraction in (0, 1]")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -49,8 +49,8 @@ def s_curve_rate(tau, shape: str = "harrison"):
 
 
 def s_curve_peak_rate(shape: str = "harrison") -> float:
-    """Largest d(fraction)/d(tau) of :func:`s_curve_fraction`, -: Harrison pi/2 and Nordell
-    2 (both at tau = 1/2), linear 1. The S-curve's peak acceleration is this times
+    """Largest d(fraction)/d(tau) of :func:`s_curve_fraction`, -: Harrison (eq 4.84) pi/2
+    and Nordell (eqs 4.85-4.86) 2, both at tau = 1/2; linear 1. The S-curve's peak acceleration is this times
     (v - v_c) / (Tf - T2)."""
     peaks = {"harrison": 0.5 * 3.141592653589793, "nordell": 2.0, "linear": 1.0}
     if shape not in peaks:
@@ -60,7 +60,7 @@ def s_curve_peak_rate(shape: str = "harrison") -> float:
 
 def s_curve_peak_jerk_rate(shape: str = "harrison") -> float:
     """Largest magnitude of d^2(fraction)/d(tau)^2 of :func:`s_curve_fraction`, -:
-    Harrison pi^2/2 (at tau = 0 and 1), Nordell 4 (throughout); the linear shape steps its
+    Harrison (eq 4.84) pi^2/2 at tau = 0 and 1, Nordell (eqs 4.85-4.86) 4 throughout; the linear shape steps its
     acceleration, so its jerk is unbounded (inf). The S-curve's peak jerk is this times
     (v - v_c) / (Tf - T2)^2."""
     peaks = {"harrison": 0.5 * 3.141592653589793**2, "nordell": 4.0, "linear": float("inf")}

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from seqopt.argtypes import bounded_float
+
 
 def _workers(text: str) -> int:
     try:
@@ -16,16 +18,7 @@ def _workers(text: str) -> int:
     return n
 
 
-def _seconds(text: str) -> float:
-    import math
-
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
-    if not (math.isfinite(value) and 0 < value <= 3600):
-        raise argparse.ArgumentTypeError(f"{text} is not between 0 and 3600 s")
-    return value
+_seconds = bounded_float(0.0, 3600.0, "between 0 and 3600 s")
 
 
 def add_parser(sub) -> argparse.ArgumentParser:

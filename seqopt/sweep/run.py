@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from seqopt.errors import InputError
+from seqopt.io import Interrupted, handle_interrupts
 from seqopt.sweep.load import LoadedSweep
 
 POINTS_DIR = "points"
@@ -109,33 +110,6 @@ class SweepInterrupted(Exception):
     def __init__(self, signum: int, saved: int, total: int, where: Path):
         self.signum, self.saved, self.total, self.where = signum, saved, total, where
         super().__init__(signum)
-
-
-@contextmanager
-def _interrupts_raise():
-    """SIGINT and SIGTERM raise :class:`_Signal` in the main thread inside the block, the
-    previous handlers back after."""
-    old = {}
-
-    def handler(signum, frame):
-        raise _Signal(signum)
-
-    try:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            old[sig] = signal.signal(sig, handler)
-    except ValueError:  # not the main thread
-        pass
-    try:
-        yield
-    finally:
-        for sig, h in old.items():
-            signal.signal(sig, h)
-
-
-class _Signal(BaseException):
-    def __init__(self, signum):
-        super().__init__(signum)
-        self.signum = signum
 
 
 @contextmanager
@@ -241,7 +215,7 @@ def run_sweep(loaded: LoadedSweep, out_dir, *, scheduler: str | None = None,
     if retry_failed and schedule_rec is not None and "error" in schedule_rec:
         schedule_rec = None
     computed = 0
-    with _interrupts_raise():
+    with handle_interrupts():  # SIGINT and SIGTERM raise Interrupted in the block
         try:
             with dask_client(scheduler, workers, connect_timeout_s) as client, \
                     _Progress(progress, len(loaded.points), resumed) as bar:
@@ -281,7 +255,7 @@ def run_sweep(loaded: LoadedSweep, out_dir, *, scheduler: str | None = None,
                     done[i] = rec
                     computed += 1
                     bar.advance(rec["status"])
-        except _Signal as sig:
+        except Interrupted as sig:
             raise SweepInterrupted(sig.signum, len(store.finished()), len(loaded.points),
                                    store.dir) from None
     records = [done[i] for i in range(len(loaded.points))]
