@@ -35,7 +35,7 @@ import os
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -1447,9 +1447,11 @@ class PlcTables(_Document):
 
     def push(self, endpoint: str, nodes: Sequence[str], timeout_s: float = 5.0,
              flag_node: str | None = None, checksum_node: str | None = None,
-             stop_nodes: Sequence[str] | None = None) -> PushResult:
+             stop_nodes: Sequence[str] | None = None,
+             share_nodes: dict[str, str] | None = None) -> PushResult:
         """Hand the tables to a PLC over OPC UA (see :func:`push`)."""
-        return push(self, endpoint, nodes, timeout_s, flag_node, checksum_node, stop_nodes)
+        return push(self, endpoint, nodes, timeout_s, flag_node, checksum_node, stop_nodes,
+                    share_nodes)
 
 
 def export_tables(schedule, dt_s: float, units: str = "m/s", model=None,
@@ -1493,18 +1495,21 @@ def export_tables(schedule, dt_s: float, units: str = "m/s", model=None,
 @dataclass(frozen=True)
 class PushResult:
     """What a push wrote: ``written`` (drive, node id) pairs, the valid flag and checksum
-    nodes, the checksum (CRC-32) and the samples per table."""
+    nodes, the checksum (CRC-32), the samples per table and ``shares``, the (share
+    setting, node id) pairs of the load-sharing parameters."""
 
     written: list[tuple[str, str]]
     flag_node: str
     checksum_node: str
     crc32: int
     samples: int
+    shares: list[tuple[str, str]] = field(default_factory=list)
 
 
 def push(tables, endpoint: str, nodes: Sequence[str], timeout_s: float = 5.0,
          flag_node: str | None = None, checksum_node: str | None = None,
-         stop_nodes: Sequence[str] | None = None) -> PushResult:
+         stop_nodes: Sequence[str] | None = None,
+         share_nodes: dict[str, str] | None = None) -> PushResult:
     """Hand speed tables to a PLC over OPC UA as one set (:mod:`seqopt.export.push`):
     every node checked before any write, the valid flag cleared, the tables and their
     CRC-32 checksum written, the flag set. Needs ``pip install 'seqopt[opcua]'``.
@@ -1525,6 +1530,10 @@ def push(tables, endpoint: str, nodes: Sequence[str], timeout_s: float = 5.0,
     stop_nodes : sequence of str, optional
         With stop tables, a Float array node per drive for them (default beside each
         table node: ``aStop_<drive>``).
+    share_nodes : dict of str to str, optional
+        With tables exported with a model whose drives share the load, the Float node of
+        a share setting by its name in the exported block (``rRatio_head_1``, ...;
+        default beside the first table node with that name).
 
     Returns
     -------
@@ -1536,7 +1545,7 @@ def push(tables, endpoint: str, nodes: Sequence[str], timeout_s: float = 5.0,
         When the server cannot be reached, refuses a node or a step fails (saying what
         the PLC holds).
     """
-    from seqopt.export.push import handover_nodes, push_tables
+    from seqopt.export.push import handover_nodes, push_tables, table_labels
 
     if not isinstance(tables, PlcTables):
         raise InputError("", "tables", f"expected PlcTables (from export_tables), got "
@@ -1544,6 +1553,9 @@ def push(tables, endpoint: str, nodes: Sequence[str], timeout_s: float = 5.0,
     nodes = list(nodes)
     flag, checksum = handover_nodes(nodes, flag_node, checksum_node)
     written = push_tables(tables.sampled, endpoint, nodes, timeout_s, flag, checksum,
-                          list(stop_nodes) if stop_nodes is not None else None)
-    return PushResult(list(written), flag, checksum, tables.crc32, tables.samples)
+                          list(stop_nodes) if stop_nodes is not None else None,
+                          share_nodes)
+    n_tables = len(table_labels(tables.sampled))
+    return PushResult(list(written[:n_tables]), flag, checksum, tables.crc32, tables.samples,
+                      list(written[n_tables:]))
 

@@ -269,13 +269,16 @@ def _cmd_export(args) -> int:
 
 def _cmd_push(args) -> int:
     from seqopt import api
+    from seqopt.export.push import parse_share_nodes
 
     tables = _sampled_tables(args)
     done = api.push(tables, args.endpoint, args.node, args.timeout, args.flag_node,
-                    args.checksum_node, args.stop_node)
+                    args.checksum_node, args.stop_node, parse_share_nodes(args.share_node))
     counts = [done.samples] * len(args.node) + [tables.stop_samples] * len(args.node)
     for (drive, node), n in zip(done.written, counts):
         print(f"{drive} -> {node}: {n} Float values")
+    for name, node in done.shares:
+        print(f"{name} -> {node}: share setting")
     print(f"checksum {done.checksum_node} = 16#{done.crc32:08X}; valid flag {done.flag_node} "
           f"set")
     return 0
@@ -526,6 +529,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="node id of a stop table (with --stop), once per drive as --node "
                         "(default: beside each --node, its last dot-separated part replaced by "
                         "the block's aStop_<drive>)")
+    s.add_argument("--share-node", action="append", default=None, metavar="NAME=NODE",
+                   help="Float (REAL) node of one of the block's share settings (with a "
+                        "--model whose drives share the load), e.g. "
+                        "rRatio_head_1=ns=4;s=GVL.rRatio1; repeatable (default: beside the "
+                        "first --node with the setting's name)")
     s.set_defaults(func=_cmd_push)
     s = sub.add_parser("compare", help="simulate the start strategies and schedule files over a "
                                        "problem's loading cases: tables, figures, broken limits")

@@ -368,7 +368,7 @@ def test_default_gains_follow_the_share_of_the_loop_mass():
 # --------------------------------------------------------------------------- export
 def test_plc_export_carries_the_share_settings(tmp_path):
     """The ST and PLCopen blocks for the controlled downhill route hold a parameter block
-    with each controlled drive's settings (the master's gains and droop, the slaves'
+    (REAL outputs) with each controlled drive's settings (the master's gains and droop, the slaves'
     ratios and lags, every torque limit), which blark parses and TC6 validates; without
     the model, or for velocity-held drives, there is none."""
     import re
@@ -383,26 +383,28 @@ def test_plc_export_carries_the_share_settings(tmp_path):
     model = load_model("example_downhill_controlled")
     sched = concurrent_schedule(model)
     src = render(sample_schedule(sched, 1.0, model=model), "st")
-    constants = declared(blark_parse(elide_tables(src)).items[0])["VAR"]  # VAR CONSTANT too
+    outputs = declared(blark_parse(elide_tables(src)).items[0])["VAR_OUTPUT"]
     tail = next(s for s in share_settings(model) if s.drive == "tail")
-    for name in ("R_KP_tail", "R_KI_tail", "R_DROOP_PERCENT_tail", "R_TORQUE_LIMIT_tail",
-                 "R_RATIO_head_1", "R_DELAY_S_head_1", "R_RATIO_head_2"):
-        assert name in constants
-    value = {k: float(v) for k, v in re.findall(r"(R_\w+) : REAL := ([-0-9.E+]+);", src)}
-    assert value["R_KP_tail"] == pytest.approx(tail.kp_N_s_per_m, rel=1e-8)
-    assert value["R_KI_tail"] == pytest.approx(tail.ki_N_per_m, rel=1e-8)
-    assert value["R_RATIO_head_1"] == 0.3 and value["R_DELAY_S_head_2"] == 0.05
+    for name in ("rKp_tail", "rKi_tail", "rDroopPercent_tail", "rTorqueLimit_tail",
+                 "rRatio_head_1", "rDelay_s_head_1", "rRatio_head_2"):
+        assert name in outputs
+    value = {k: float(v) for k, v in
+             re.findall(r"(r(?:Kp|Ki|DroopPercent|TorqueLimit|Ratio|Delay_s)_\w+) : REAL := "
+                        r"([-0-9.E+]+);", src)}
+    assert value["rKp_tail"] == pytest.approx(tail.kp_N_s_per_m, rel=1e-8)
+    assert value["rKi_tail"] == pytest.approx(tail.ki_N_per_m, rel=1e-8)
+    assert value["rRatio_head_1"] == 0.3 and value["rDelay_s_head_2"] == 0.05
     assert "follows drive 'tail'" in src
 
     xml = render(sample_schedule(sched, 1.0, model=model), "plcopen").encode("utf-8")
     xmlschema.XMLSchema(str(TC6_XSD)).validate(xml)
     ns = {"p": "http://www.plcopen.org/xml/tc6_0201"}
     names = [v.get("name") for v in etree.fromstring(xml).iterfind(".//p:variable", ns)]
-    assert "R_RATIO_head_1" in names and "R_KP_tail" in names
+    assert "rRatio_head_1" in names and "rKp_tail" in names
 
-    assert "R_RATIO_" not in render(sample_schedule(sched, 1.0), "st")
+    assert "rRatio_" not in render(sample_schedule(sched, 1.0), "st")
     pouch = load_model("robinson2016_pouch_1km")
-    assert "R_KP_" not in render(sample_schedule(concurrent_schedule(pouch), 1.0,
+    assert "rKp_" not in render(sample_schedule(concurrent_schedule(pouch), 1.0,
                                                  model=pouch), "st")
 
 

@@ -386,6 +386,13 @@ N_PUSH = 41  # 20 s at 0.5 s
 N_PUSH_STOP = 33  # the 16 s stop_schedule at 0.5 s
 
 
+# the block's share settings for models/example_downhill_controlled.toml (tail master,
+# head drives its slaves), each a REAL scalar beside the tables on the test server
+DOWNHILL_SHARES = ("rTorqueLimit_head_1", "rRatio_head_1", "rDelay_s_head_1",
+                   "rTorqueLimit_head_2", "rRatio_head_2", "rDelay_s_head_2",
+                   "rTorqueLimit_tail", "rKp_tail", "rKi_tail", "rDroopPercent_tail")
+
+
 @pytest.fixture(scope="module")
 def opcua_server():
     """An asyncua server on loopback (own thread and loop) with REAL and LREAL arrays and
@@ -410,8 +417,15 @@ def opcua_server():
                               ("tabShort", ua.VariantType.Float, 10)):
             var = await plc.add_variable(ua.NodeId(name, idx), name, ua.Variant([0.0] * n, kind))
             await var.set_writable()
-        for name, value in (("bTablesValid", ua.Variant(False, ua.VariantType.Boolean)),
-                            ("dwTablesCrc", ua.Variant(0, ua.VariantType.UInt32))):
+        for name in ("tabD3",):
+            var = await plc.add_variable(ua.NodeId(name, idx), name,
+                                         ua.Variant([0.0] * N_PUSH, ua.VariantType.Float))
+            await var.set_writable()
+        scalars = [("bTablesValid", ua.Variant(False, ua.VariantType.Boolean)),
+                   ("dwTablesCrc", ua.Variant(0, ua.VariantType.UInt32)),
+                   ("rShareDouble", ua.Variant(0.0, ua.VariantType.Double))]
+        scalars += [(name, ua.Variant(0.0, ua.VariantType.Float)) for name in DOWNHILL_SHARES]
+        for name, value in scalars:
             var = await plc.add_variable(ua.NodeId(name, idx), name, value)
             await var.set_writable()
         box["stop"] = asyncio.Event()
@@ -717,3 +731,94 @@ def test_cli_export_with_a_stop_schedule(tmp_path, capsys):
                  "-o", str(bad)]) != 0
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "schedule.json: kind:" in err and not bad.exists()
+
+
+# --------------------------------------------------------------------------- share settings
+def downhill_tables(dt_s=1.0):
+    """The controlled downhill route's concurrent start (40 s: 41 samples at 1 s) sampled
+    with its model, so that the tables carry the drives' share settings."""
+    from seqopt.schema.schedule import concurrent_schedule
+
+    model = load_model("example_downhill_controlled")
+    return sample_schedule(concurrent_schedule(model), dt_s, model=model), model
+
+
+def test_push_writes_the_share_settings_beside_the_tables(opcua_server, tmp_path, capsys):
+    """With a model whose drives share the load, the push writes every share setting of
+    the exported block (REAL scalars, by default beside the first table node under the
+    block's output names) after the tables and before the checksum; read back they are
+    the values the ST block declares."""
+    from seqopt.export.push import push_tables
+    from seqopt.export.st import sharing_parameters
+
+    url, idx = opcua_server
+    sampled, _model = downhill_tables()
+    assert [t.name for t in sampled.tables] == ["tail", "head_1", "head_2"]
+    assert len(sampled.tables[0].values) == N_PUSH
+    nodes = [f"ns={idx};s=tabD1", f"ns={idx};s=tabD2", f"ns={idx};s=tabD3"]
+    params = sharing_parameters(sampled)
+    assert {q.name for q in params} == set(DOWNHILL_SHARES)
+    share_ids = [f"ns={idx};s={q.name}" for q in params]
+    written = push_tables(sampled, url, nodes)
+    assert written == (list(zip(["tail", "head_1", "head_2"], nodes))
+                       + list(zip([q.name for q in params], share_ids)))
+    *values, flag, crc = read_back(url, share_ids + [f"ns={idx};s=bTablesValid",
+                                                     f"ns={idx};s=dwTablesCrc"])
+    for q, v in zip(params, values):
+        assert v == pytest.approx(q.value, rel=1e-6), q.name
+    got = dict(zip([q.name for q in params], values))
+    assert got["rRatio_head_1"] == pytest.approx(0.3, rel=1e-7)
+    assert got["rKp_tail"] > 0 and got["rKi_tail"] > 0
+    assert flag is True and crc == tables_crc32([t.values for t in sampled.handover_tables])
+    st = render(sampled, "st")
+    for q in params:
+        assert re.search(rf"{q.name} : REAL := [-0-9.E+]+;", st), q.name
+
+    # through the command line, one share setting on a node of its own
+    sched = tmp_path / "downhill.json"
+    sched.write_text(sampled.schedule.model_dump_json())
+    own = f"ns={idx};s=rShareDouble"
+    code = main(["push", str(sched), "--dt", "1", "--model", "example_downhill_controlled",
+                 "--endpoint", url, *sum((["--node", n] for n in nodes), []),
+                 "--share-node", f"rRatio_head_2={own}"])
+    err = capsys.readouterr().err
+    # that node holds a Double: refused before anything is written, naming the node
+    assert code != 0 and err.count("\n") == 1
+    assert "share node" in err and "rShareDouble" in err and "BadTypeMismatch" in err
+    assert "nothing written" in err
+    assert read_back(url, [f"ns={idx};s=bTablesValid"]) == [True]  # untouched
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--share-node", "rRatio_head_1"], "expected NAME=NODE"),
+    (["--share-node", "rRatio_nowhere=ns=2;s=x"], "the tables carry no share setting "
+                                                  "'rRatio_nowhere'"),
+])
+def test_push_share_node_errors(tmp_path, capsys, args, words):
+    sampled, _model = downhill_tables()
+    sched = tmp_path / "downhill.json"
+    sched.write_text(sampled.schedule.model_dump_json())
+    nodes = sum((["--node", f"ns=2;s=t{k}"] for k in range(3)), [])
+    assert main(["push", str(sched), "--dt", "1", "--model", "example_downhill_controlled",
+                 "--endpoint", "opc.tcp://127.0.0.1:4840", *nodes, *args]) != 0
+    err = capsys.readouterr().err
+    assert words in err and "--share-node" in err and err.count("\n") == 1
+
+
+def test_push_without_a_model_writes_no_share_settings():
+    """Tables exported without a model carry no share settings, and no share node is
+    derived (the velocity-held pouch model neither)."""
+    from seqopt.export.push import share_nodes
+    from seqopt.schema.schedule import concurrent_schedule
+
+    sampled, _model = downhill_tables()
+    bare = sample_schedule(sampled.schedule, 1.0)
+    assert share_nodes(["ns=2;s=P.aTab_head_1"] * 3, bare) == []
+    names = [n for n, _node, _v in share_nodes(["ns=2;s=P.fb.aTab_head_1"] * 3, sampled)]
+    assert "rRatio_head_1" in names
+    node = dict((n, node) for n, node, _v in share_nodes(["ns=2;s=P.fb.aTab_head_1"] * 3,
+                                                          sampled))
+    assert node["rKp_tail"] == "ns=2;s=P.fb.rKp_tail"
+    pouch = load_model("robinson2016_pouch_1km")
+    held = sample_schedule(concurrent_schedule(pouch), 1.0, model=pouch)
+    assert share_nodes(["ns=2;s=P.fb.aTab_D1"] * len(held.tables), held) == []

@@ -90,12 +90,14 @@ def matiec() -> Path:
     return MATIEC_DIR
 
 
-def block_io(sampled, fb_type: str) -> str:
-    """block_io.h for the harness: the block's C names, its outputs and tables."""
+def block_io(sampled, fb_type: str, extra_outputs: tuple[str, ...] = ()) -> str:
+    """block_io.h for the harness: the block's C names, its outputs (the drives', then
+    ``extra_outputs``, more REAL outputs by their ST names) and tables."""
     idents = [i.upper() for i in iec_identifiers([t.name for t in sampled.tables])]
     tables = [f"ATAB_{i}" for i in idents]
     if sampled.stop is not None:
         tables += [f"ASTOP_{i}" for i in idents]
+    idents += [name.upper() for name in extra_outputs]
     outs = " ".join(f"case {k}: return fb->{i}.value;" for k, i in enumerate(idents))
     sets = " ".join(f"case {k}: (fb).{t}.value.table[i] = (x); break;"
                     for k, t in enumerate(tables))
@@ -106,8 +108,10 @@ def block_io(sampled, fb_type: str) -> str:
             f"#define SET_TABLE(fb, k, i, x) switch (k) {{ {sets} }}\n")
 
 
-def compile_block(sampled, matiec: Path, where: Path) -> Path:
-    """The exported ST translated by iec2c and built with the harness; the executable."""
+def compile_block(sampled, matiec: Path, where: Path,
+                  extra_outputs: tuple[str, ...] = ()) -> Path:
+    """The exported ST translated by iec2c and built with the harness (printing the
+    drives' references, then ``extra_outputs``); the executable."""
     where.mkdir(parents=True, exist_ok=True)
     st = where / "block.st"
     st.write_text(render(sampled, "st"))
@@ -116,7 +120,7 @@ def compile_block(sampled, matiec: Path, where: Path) -> Path:
     r = subprocess.run([str(matiec / "iec2c"), "-f", "-I", str(matiec / "lib"), "-T", str(out),
                         str(st)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
-    (where / "block_io.h").write_text(block_io(sampled, FB_NAME.upper()))
+    (where / "block_io.h").write_text(block_io(sampled, FB_NAME.upper(), extra_outputs))
     exe = where / "block"
     r = subprocess.run(["gcc", "-O1", "-w", "-I", str(matiec / "lib/C"), "-I", str(out), "-I",
                         str(where), "-o", str(exe), str(HARNESS), "-lm"],
@@ -474,3 +478,32 @@ def test_flag_cleared_at_a_stop_ramps_down(with_stop, when, code):
     if when == "during":
         assert (r.state[stopping][1:] == 6).all()
     assert r.state[-1] == 0 and (r.out[-1] == 0).all()
+
+
+# ---------------------------------------------------------------------- share settings
+def test_share_settings_compile_and_hold_their_values(matiec, tmp_path):
+    """Exported with the controlled downhill model, the block carries its drives' share
+    settings as REAL outputs: matiec compiles it, the start runs its tables as without
+    them, and every share output holds its exported value (as a REAL) on every call."""
+    from seqopt.export.st import sharing_parameters
+    from seqopt.schema import load_model
+    from seqopt.schema.schedule import concurrent_schedule
+
+    model = load_model("example_downhill_controlled")
+    sampled = sample_schedule(concurrent_schedule(model), 1.0, model=model)
+    params = sharing_parameters(sampled)
+    assert len(params) == 10
+    exe = compile_block(sampled, matiec, tmp_path, tuple(q.name for q in params))
+    script = Script()
+    cycles = cycle_ns("steady", 4300)
+    start_and_hold(script, cycles, 42.0)
+    r = run(exe, script)
+    n = len(sampled.tables)
+    shares = r.out[:, n:]
+    assert shares.shape[1] == len(params)
+    assert np.array_equal(np.float32(shares), np.tile(np.float32([q.value for q in params]),
+                                          (len(r.out), 1)))
+    k0 = r.first(r.state == 1)
+    elapsed = r.elapsed_s(k0)
+    want = tables_at(sampled.tables, np.minimum(elapsed, sampled.end_s), 1.0)
+    assert np.abs(r.out[:, :n] - want)[k0:].max() <= tolerance(sampled.tables, sampled.end_s)

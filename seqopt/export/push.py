@@ -21,7 +21,15 @@ its tables:
   of all the tables as written (start, then stop), which the block recomputes before it
   starts or stops.
 
-By default both sit beside the first table node: its string identifier with the last
+Tables exported with a model whose drives share the load (speed-controlled drives and
+slaves) carry the block's share settings (:func:`seqopt.export.st.sharing_parameters`:
+``rKp_<drive>``, ``rRatio_<drive>``, ...); the push writes each to a Float (IEC REAL)
+scalar node, by default beside the first table node with the block's output name
+(``ns=4;s=PLC_PRG.fbStart.rRatio_head_1``); ``--share-node NAME=NODE`` names one
+explicitly. They are written after the tables and before the checksum, so a push that
+fails part way leaves the flag cleared.
+
+By default the flag and the checksum sit beside the first table node: its string identifier with the last
 dot-separated part replaced by the block's variable name (``ns=4;s=PLC_PRG.fbStart.aTab_D1``
 gives ``ns=4;s=PLC_PRG.fbStart.bTablesValid`` and ``...dwTablesCrc``; an identifier without
 a dot is replaced whole). ``--flag-node`` and ``--checksum-node`` name them explicitly; a
@@ -32,12 +40,13 @@ The hand-over:
 1. every node is checked before anything is written: it exists; a table holds Float, is
    one-dimensional, its declared ArrayDimensions (when given) and its current value (when
    not empty) have the table's length; the flag holds a Boolean and the checksum a UInt32
-   scalar; AccessLevel and UserAccessLevel both allow writing. The transport limits the
+   scalar, a share setting a Float scalar; AccessLevel and UserAccessLevel both allow writing. The transport limits the
    server announced (MaxMessageSize, MaxChunkCount, its receive buffer) and its
    MaxNodesPerWrite and MaxArrayLength (when it publishes them) decide how the tables are
    split over Write requests; a table that cannot fit in one request is refused here;
 2. the flag is cleared (its own request, answered before anything else is sent);
-3. the tables are written, as few to a request as the limits allow;
+3. the tables are written, as few to a request as the limits allow, then the share
+   settings (one request);
 4. the checksum is written, then
 5. the flag is set.
 
@@ -65,7 +74,7 @@ import numpy as np
 
 from seqopt.errors import InputError, SeqoptError
 from seqopt.export.st import (CHECKSUM_NAME, FLAG_NAME, STOP_TABLE_PREFIX, iec_identifiers,
-                              tables_crc32)
+                              sharing_parameters, tables_crc32)
 from seqopt.export.tables import SampledSchedule
 
 DEFAULT_TIMEOUT_S = 5.0
@@ -154,13 +163,63 @@ def stop_table_nodes(nodes: list[str], sampled: SampledSchedule,
     return out
 
 
+def _beside_first(nodes: list[str], name: str, option: str) -> str:
+    """The node id beside the first table node: its string identifier with the last
+    dot-separated part replaced by ``name``; InputError naming ``option`` when the first
+    node id is not a string one."""
+    from asyncua import ua
+
+    first = _parse_node(nodes[0], "--node") if nodes else None
+    if first is None or first.NodeIdType != ua.NodeIdType.String:
+        raise InputError(nodes[0] if nodes else "", option,
+                         f"no default beside a non-string node id: give {option}")
+    head, dot, _ = first.Identifier.rpartition(".")
+    return ua.NodeId(f"{head}{dot}{name}", first.NamespaceIndex).to_string()
+
+
+def parse_share_nodes(items: list[str] | None) -> dict[str, str]:
+    """``--share-node NAME=NODE`` arguments as a dict; InputError for one without ``=``."""
+    out = {}
+    for item in items or []:
+        name, eq, node = item.partition("=")
+        if not eq or not name.strip() or not node.strip():
+            raise InputError(item, "--share-node", "expected NAME=NODE, e.g. "
+                                                   "rRatio_head_1=ns=4;s=PLC_PRG.rRatio")
+        out[name.strip()] = node.strip()
+    return out
+
+
+def share_nodes(nodes: list[str], sampled: SampledSchedule,
+                given: dict[str, str] | None = None) -> list[tuple[str, str, float]]:
+    """The share settings to write: (block output name, node id, value) per parameter of
+    :func:`seqopt.export.st.sharing_parameters`, each node as ``given`` names it or
+    beside the first table node (see the module doc). InputError for a given name the
+    tables do not carry, or a default that cannot be derived."""
+    require_asyncua()
+    params = sharing_parameters(sampled)
+    given = dict(given or {})
+    known = {q.name for q in params}
+    for name in given:
+        if name not in known:
+            carried = ", ".join(sorted(known)) if known else "none (export with a model whose "\
+                "drives are speed-controlled or slaves)"
+            raise InputError(name, "--share-node", f"the tables carry no share setting "
+                                                   f"'{name}' (they carry {carried})")
+    out = []
+    for q in params:
+        if q.name in given:
+            _parse_node(given[q.name], "--share-node")
+            out.append((q.name, given[q.name], q.value))
+        else:
+            out.append((q.name, _beside_first(nodes, q.name, "--share-node"), q.value))
+    return out
+
+
 def handover_nodes(nodes: list[str], flag_node: str | None = None,
                    checksum_node: str | None = None) -> tuple[str, str]:
     """The flag and checksum node ids: as given, else derived from the first table node
     (see the module doc). InputError when a default cannot be derived."""
     require_asyncua()
-    from asyncua import ua
-
     out = []
     for given, name, option in ((flag_node, FLAG_NAME, "--flag-node"),
                                 (checksum_node, CHECKSUM_NAME, "--checksum-node")):
@@ -168,13 +227,7 @@ def handover_nodes(nodes: list[str], flag_node: str | None = None,
             _parse_node(given, option)
             out.append(given)
             continue
-        first = _parse_node(nodes[0], "--node") if nodes else None
-        if first is None or first.NodeIdType != ua.NodeIdType.String:
-            raise InputError(nodes[0] if nodes else "", option,
-                             f"no default beside a non-string node id: give {option}")
-        head, dot, _ = first.Identifier.rpartition(".")
-        derived = ua.NodeId(f"{head}{dot}{name}", first.NamespaceIndex)
-        out.append(derived.to_string())
+        out.append(_beside_first(nodes, name, option))
     return out[0], out[1]
 
 
@@ -197,9 +250,10 @@ class _Target:
 
     text: str
     node_id: object
-    role: str  # "table", "flag" or "checksum"
+    role: str  # "table", "flag", "checksum" or "share"
     n_values: int = 0
     variant: object = None
+    label: str = ""  # a share setting's block output name
 
 
 def _status_name(code) -> str:
@@ -239,7 +293,8 @@ async def _check_nodes(client, targets: list[_Target]) -> None:
     got = await _read(client, [(t.node_id, a) for t in targets for a in attrs])
     want = {"table": (ua.ObjectIds.Float, "Float (IEC REAL) arrays"),
             "flag": (ua.ObjectIds.Boolean, "a Boolean (IEC BOOL)"),
-            "checksum": (ua.ObjectIds.UInt32, "a UInt32 (IEC DWORD or UDINT)")}
+            "checksum": (ua.ObjectIds.UInt32, "a UInt32 (IEC DWORD or UDINT)"),
+            "share": (ua.ObjectIds.Float, "a Float (IEC REAL)")}
     for k, t in enumerate(targets):
         dtype, rank, dims, access, user_access = got[k * len(attrs):(k + 1) * len(attrs)]
         what = "" if t.role == "table" else f"{t.role} "
@@ -250,7 +305,8 @@ async def _check_nodes(client, targets: list[_Target]) -> None:
         type_id, type_text = want[t.role]
         if (nid.NamespaceIndex, nid.Identifier) != (0, type_id):
             kind = await _data_type_name(client, nid)
-            needs = "the tables are" if t.role == "table" else f"the {t.role} is"
+            needs = ("the tables are" if t.role == "table" else
+                     "a share setting is" if t.role == "share" else f"the {t.role} is")
             raise PushError(f"{what}node {t.text}: BadTypeMismatch, the node holds {kind}; "
                             f"{needs} {type_text}; nothing written")
         rank_v = rank.Value.Value if rank.StatusCode.is_good() else None
@@ -406,7 +462,7 @@ class _Refused(Exception):
 
 async def _push(sampled: SampledSchedule, endpoint: str, tables: list[_Target],
                 flag: _Target, checksum: _Target, timeout_s: float, step: _Step,
-                signals: dict):
+                signals: dict, shares: list[_Target] | None = None):
     """Connect, check every node, hand the tables over (see the module doc), disconnect."""
     from asyncua import Client, ua
 
@@ -424,7 +480,8 @@ async def _push(sampled: SampledSchedule, endpoint: str, tables: list[_Target],
              f"these tables; push again")
     try:
         step.set("checking the nodes", "nothing written")
-        await _check_nodes(client, tables + [flag, checksum])
+        shares = shares or []
+        await _check_nodes(client, tables + shares + [flag, checksum])
         batches = _batches(tables, await _server_limits(client))
 
         step.set(f"clearing the valid flag {flag.text}",
@@ -440,8 +497,14 @@ async def _push(sampled: SampledSchedule, endpoint: str, tables: list[_Target],
             await _write(client, batch, timeout_s)
             step.tables_done += len(batch)
 
+        if shares:
+            step.set(f"writing the share settings ({', '.join(t.text for t in shares)})",
+                     f"all {n} table(s) written, the share settings unknown; {unset}")
+            await _write(client, shares, timeout_s)
+
         step.set(f"writing the checksum {checksum.text}",
-                 f"all {n} table(s) written; {unset}")
+                 f"all {n} table(s){' and the share settings' if shares else ''} written; "
+                 f"{unset}")
         await _write(client, [checksum], timeout_s)
 
         step.set(f"setting the valid flag {flag.text}",
@@ -453,7 +516,8 @@ async def _push(sampled: SampledSchedule, endpoint: str, tables: list[_Target],
         step.set("disconnecting", "the hand-over was complete (tables, checksum, flag set)")
     except _Refused as exc:
         t = exc.target
-        label = "node" if t.role == "table" else f"{t.role} node"
+        label = ("node" if t.role == "table" else
+                 "share node" if t.role == "share" else f"{t.role} node")
         raise PushError(f"{label} {t.text}: write refused ({_status_name(exc.status)}) while "
                         f"{step.doing}; {step.refused}") from None
     except (asyncio.TimeoutError, TimeoutError):
@@ -474,7 +538,8 @@ async def _push(sampled: SampledSchedule, endpoint: str, tables: list[_Target],
                         f"{step.leaves}") from None
     finally:
         await _close(client, timeout_s)
-    return list(zip(table_labels(sampled), [t.text for t in tables]))
+    return (list(zip(table_labels(sampled), [t.text for t in tables]))
+            + [(t.label, t.text) for t in shares])
 
 
 def table_labels(sampled: SampledSchedule) -> list[str]:
@@ -514,9 +579,10 @@ async def _close(client, timeout_s: float) -> None:
 
 
 def _targets(sampled: SampledSchedule, nodes: list[str], flag_node: str | None,
-             checksum_node: str | None, stop_nodes: list[str] | None = None):
-    """The table (start, then stop), flag and checksum targets with their values;
-    InputError for bad ids."""
+             checksum_node: str | None, stop_nodes: list[str] | None = None,
+             given_shares: dict[str, str] | None = None):
+    """The table (start, then stop), flag, checksum and share-setting targets with their
+    values; InputError for bad ids."""
     require_asyncua()
     from asyncua import ua
 
@@ -538,27 +604,34 @@ def _targets(sampled: SampledSchedule, nodes: list[str], flag_node: str | None,
     flag = _Target(flag_text, _parse_node(flag_text, "--flag-node"), "flag")
     checksum = _Target(checksum_text, _parse_node(checksum_text, "--checksum-node"),
                        "checksum", variant=ua.Variant(crc, ua.VariantType.UInt32))
+    shares = [_Target(text, _parse_node(text, "--share-node"), "share",
+                      variant=ua.Variant(float(np.float32(value)), ua.VariantType.Float),
+                      label=name)
+              for name, text, value in share_nodes(nodes, sampled, given_shares)]
     seen = {}
-    for target, option in list(zip(tables, options)) + [(flag, "--flag-node"),
-                                                         (checksum, "--checksum-node")]:
+    for target, option in (list(zip(tables, options)) + [(t, "--share-node") for t in shares]
+                           + [(flag, "--flag-node"), (checksum, "--checksum-node")]):
         key = target.node_id.to_string()
         if key in seen:
             raise InputError(target.text, option, f"the same node as {seen[key]}: the tables, "
-                                                  f"the flag and the checksum need one node each")
+                                                  f"the share settings, the flag and the "
+                                                  f"checksum need one node each")
         seen[key] = f"{target.role} node {target.text}"
-    return tables, flag, checksum
+    return tables, flag, checksum, shares
 
 
 async def _run(sampled: SampledSchedule, endpoint: str, nodes: list[str], timeout_s: float,
                flag_node: str | None, checksum_node: str | None, handle_signals: bool,
-               stop_nodes: list[str] | None = None):
+               stop_nodes: list[str] | None = None,
+               given_shares: dict[str, str] | None = None):
     check_endpoint(endpoint)
     if not timeout_s > 0:
         raise InputError("", "--timeout", f"must be positive, got {timeout_s!r}")
     if not timeout_s <= MAX_TIMEOUT_S:
         raise InputError("", "--timeout", f"must be at most {MAX_TIMEOUT_S:g} s, got "
                                           f"{timeout_s!r}")
-    tables, flag, checksum = _targets(sampled, nodes, flag_node, checksum_node, stop_nodes)
+    tables, flag, checksum, shares = _targets(sampled, nodes, flag_node, checksum_node,
+                                              stop_nodes, given_shares)
     step = _Step()
     signals: dict = {}
     installed = []
@@ -580,7 +653,8 @@ async def _run(sampled: SampledSchedule, endpoint: str, nodes: list[str], timeou
     level = log.level
     log.setLevel(logging.CRITICAL)
     try:
-        return await _push(sampled, endpoint, tables, flag, checksum, timeout_s, step, signals)
+        return await _push(sampled, endpoint, tables, flag, checksum, timeout_s, step, signals,
+                           shares)
     finally:
         log.setLevel(level)
         for sig in installed:
@@ -591,21 +665,25 @@ async def _run(sampled: SampledSchedule, endpoint: str, nodes: list[str], timeou
 async def push_tables_async(sampled: SampledSchedule, endpoint: str, nodes: list[str],
                             timeout_s: float = DEFAULT_TIMEOUT_S, flag_node: str | None = None,
                             checksum_node: str | None = None,
-                            stop_nodes: list[str] | None = None) -> list[tuple[str, str]]:
+                            stop_nodes: list[str] | None = None,
+                            share_nodes: dict[str, str] | None = None) -> list[tuple[str, str]]:
     """:func:`push_tables` for callers already inside an event loop (e.g. a notebook);
     signals are left to the caller."""
     return await _run(sampled, endpoint, nodes, timeout_s, flag_node, checksum_node, False,
-                      stop_nodes)
+                      stop_nodes, share_nodes)
 
 
 def push_tables(sampled: SampledSchedule, endpoint: str, nodes: list[str],
                 timeout_s: float = DEFAULT_TIMEOUT_S, flag_node: str | None = None,
                 checksum_node: str | None = None,
-                stop_nodes: list[str] | None = None) -> list[tuple[str, str]]:
+                stop_nodes: list[str] | None = None,
+                share_nodes: dict[str, str] | None = None) -> list[tuple[str, str]]:
     """Hand the tables over (``nodes[i]`` gets ``sampled.tables[i]``, the stop tables go
-    to the nodes :func:`stop_table_nodes` gives; the flag and checksum nodes as
-    :func:`handover_nodes` gives them; see the module doc for the steps); return the
-    (:func:`table_labels`, node) pairs written. Raises InputError for bad arguments and
+    to the nodes :func:`stop_table_nodes` gives; the share settings to the nodes
+    :func:`share_nodes` gives, ``share_nodes`` naming some by the block's output name;
+    the flag and checksum nodes as :func:`handover_nodes` gives them; see the module doc
+    for the steps); return the (:func:`table_labels`, node) pairs written, then the
+    (share setting's name, node) pairs. Raises InputError for bad arguments and
     :class:`PushError` when the server cannot be reached, refuses a node or a step fails."""
     main_thread = threading.current_thread() is threading.main_thread()
     saved = {}
@@ -613,7 +691,7 @@ def push_tables(sampled: SampledSchedule, endpoint: str, nodes: list[str],
         saved = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         return asyncio.run(_run(sampled, endpoint, nodes, timeout_s, flag_node,
-                                checksum_node, main_thread, stop_nodes))
+                                checksum_node, main_thread, stop_nodes, share_nodes))
     finally:
         # asyncio resets a handler it took to the default: give back the caller's
         for sig, handler in saved.items():

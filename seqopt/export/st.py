@@ -52,6 +52,14 @@ order flag FALSE, tables, checksum, flag TRUE. The block runs only a complete se
 The exported file's own tables come with the flag set and their checksum, so the block runs
 them as exported. ``nError`` is 0 after a start or stop that passed the check.
 
+Load sharing (exported with a model that has speed-controlled or slave drives): the block
+declares each controlled drive's share settings as REAL outputs initialised to their
+exported values (:func:`sharing_parameters`: ``rKp_<drive>``, ``rKi_<drive>``,
+``rDroopPercent_<drive>`` of a speed loop, ``rRatio_<drive>``, ``rDelay_s_<drive>`` of a
+slave, ``rTorqueLimit_<drive>`` of both), which the PLC program reads and sets in the
+drives; the block itself does not use them. ``seqopt push`` writes them beside the tables
+while the valid flag is cleared; the checksum covers the tables alone.
+
 Drive names become IEC identifiers through :func:`iec_identifiers`; the same block
 description (:class:`FunctionBlock`) is rendered here as text and by
 :mod:`seqopt.export.plcopen` as PLCopen XML.
@@ -73,6 +81,8 @@ FB_NAME = "FB_SeqoptStart"
 TABLE_PREFIX = "aTab_"
 STOP_TABLE_PREFIX = "aStop_"
 TABLE_PREFIXES = (TABLE_PREFIX, STOP_TABLE_PREFIX)
+SHARE_PREFIXES = ("rTorqueLimit_", "rKp_", "rKi_", "rDroopPercent_", "rRatio_", "rDelay_s_")
+"""Prefixes of a controlled drive's share settings in the block (:func:`sharing_parameters`)."""
 FLAG_NAME = "bTablesValid"
 CHECKSUM_NAME = "dwTablesCrc"
 _VALUES_PER_LINE = 8
@@ -178,7 +188,8 @@ def sanitise(name: str) -> str:
 
 def iec_identifiers(names: list[str], reserved=INTERNAL_NAMES) -> list[str]:
     """One identifier per drive name: valid, not a keyword, and unique case-insensitively
-    together with its tables ``aTab_<id>`` and ``aStop_<id>`` and the ``reserved`` names
+    together with its tables ``aTab_<id>`` and ``aStop_<id>``, its share settings
+    (:data:`SHARE_PREFIXES`) and the ``reserved`` names
     (``_2``, ``_3``... are appended to break ties)."""
     used = {r.upper() for r in reserved}
     out = []
@@ -193,8 +204,9 @@ def iec_identifiers(names: list[str], reserved=INTERNAL_NAMES) -> list[str]:
 
 
 def _own_names(ident: str) -> list[str]:
-    """The names a drive takes in the block: its output and its tables."""
-    return [ident] + [prefix + ident for prefix in TABLE_PREFIXES]
+    """The names a drive takes in the block: its output, its tables and its share
+    settings."""
+    return [ident] + [prefix + ident for prefix in TABLE_PREFIXES + SHARE_PREFIXES]
 
 
 def real_literal(x: float, as_real: bool = False) -> str:
@@ -588,32 +600,52 @@ def mirror_groups(sampled: SampledSchedule) -> list[tuple[float, list[int]]]:
     return list(groups.items())
 
 
-def sharing_constants(sampled: SampledSchedule, idents: list[str]) -> list[Var]:
+@dataclass(frozen=True)
+class ShareParameter:
+    """One value of the load-sharing parameter block: the block's output ``name``, its
+    ``value`` (REAL) and what it is (``comment``)."""
+
+    name: str
+    value: float
+    comment: str
+
+
+def sharing_parameters(sampled: SampledSchedule, idents: list[str] | None = None
+                       ) -> list[ShareParameter]:
     """The parameter block of the exported drives' load sharing (``sampled.sharing``, from
-    the model): per speed-controlled drive its gains at the belt line and droop, per slave
-    its ratio and lag, each its torque limit, for the PLC program to set in the drives."""
+    the model and the schedule's chosen shares): per speed-controlled drive its gains at
+    the belt line and droop, per slave its ratio and lag, each its torque limit, for the
+    PLC program to set in the drives. The block declares them as REAL outputs (the
+    program reads them, ``seqopt push`` writes them beside the tables)."""
+    if idents is None:
+        idents = iec_identifiers([t.name for t in sampled.tables])
     ident = {t.name: i for t, i in zip(sampled.tables, idents)}
     out = []
     for s in sampled.sharing:
         i, who = ident[s.drive], f"drive '{s.drive}' ({s.control})"
-        out.append(Var(f"R_TORQUE_LIMIT_{i}", "REAL", real_literal(s.torque_limit_fraction),
-                       comment_text(f"{who}: torque limit, fraction of its rated "
-                                    f"{s.rated_N:g} N")))
+        out.append(ShareParameter(f"rTorqueLimit_{i}", s.torque_limit_fraction,
+                                  f"{who}: torque limit, fraction of its rated {s.rated_N:g} N"))
         if s.control == "speed":
-            out += [Var(f"R_KP_{i}", "REAL", real_literal(s.kp_N_s_per_m),
-                        comment_text(f"{who}: speed loop's proportional gain, N s/m")),
-                    Var(f"R_KI_{i}", "REAL", real_literal(s.ki_N_per_m),
-                        comment_text(f"{who}: speed loop's integral gain, N/m")),
-                    Var(f"R_DROOP_PERCENT_{i}", "REAL", real_literal(s.droop_percent),
-                        comment_text(f"{who}: droop, % of the running speed at rated "
-                                     f"traction"))]
+            out += [ShareParameter(f"rKp_{i}", s.kp_N_s_per_m,
+                                   f"{who}: speed loop's proportional gain, N s/m"),
+                    ShareParameter(f"rKi_{i}", s.ki_N_per_m,
+                                   f"{who}: speed loop's integral gain, N/m"),
+                    ShareParameter(f"rDroopPercent_{i}", s.droop_percent,
+                                   f"{who}: droop, % of the running speed at rated traction")]
         else:
-            out += [Var(f"R_RATIO_{i}", "REAL", real_literal(s.ratio),
-                        comment_text(f"{who}: follows drive '{s.master}', its torque per "
-                                     f"unit of its rating over the master's")),
-                    Var(f"R_DELAY_S_{i}", "REAL", real_literal(s.delay_s),
-                        comment_text(f"{who}: lag of the torque following, s"))]
+            out += [ShareParameter(f"rRatio_{i}", s.ratio,
+                                   f"{who}: follows drive '{s.master}', its torque per unit "
+                                   f"of its rating over the master's"),
+                    ShareParameter(f"rDelay_s_{i}", s.delay_s,
+                                   f"{who}: lag of the torque following, s")]
     return out
+
+
+def sharing_outputs(sampled: SampledSchedule, idents: list[str]) -> list[Var]:
+    """The parameter block (:func:`sharing_parameters`) as the block's REAL outputs, each
+    initialised to its exported value."""
+    return [Var(q.name, "REAL", real_literal(q.value), comment_text(q.comment))
+            for q in sharing_parameters(sampled, idents)]
 
 
 def function_block(sampled: SampledSchedule, name: str = FB_NAME) -> FunctionBlock:
@@ -657,6 +689,7 @@ def function_block(sampled: SampledSchedule, name: str = FB_NAME) -> FunctionBlo
         Var("rTime_s", "REAL", comment="time since the start, the stop or the abort ramp "
             "began, s (0 while idle or holding)"),
     ]
+    outputs += sharing_outputs(sampled, idents)
     constants = [
         Var("N_LAST", "DINT", str(sampled.n_steps), "index of the start tables' last sample"),
     ]
@@ -677,7 +710,6 @@ def function_block(sampled: SampledSchedule, name: str = FB_NAME) -> FunctionBlo
                                        " (the longest Ts: the start mirrored)")),
         Var("T_CLOCK_MAX", "TIME", CLOCK_MAX, "fbClock's PT, longer than any table"),
     ]
-    constants += sharing_constants(sampled, idents)
 
     def table_vars(tables, prefix, what):
         return [Var(prefix + i, "ARRAY",
