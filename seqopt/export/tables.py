@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from seqopt.errors import InputError
-from seqopt.model.control import ShareSetting, share_settings
+from seqopt.model.control import ShareSetting, model_with_shares, share_settings
 from seqopt.physics.profiles import start_speed_m_s, stop_speed_m_s
 from seqopt.schema.schedule import DriveProfile, Schedule
 
@@ -282,7 +282,8 @@ def sample_schedule(schedule: Schedule, dt_s: float, unit: str = "m/s", model=No
         stop_sampled = SampledSchedule(schedule=stop, source=stop_source, dt_s=float(dt_s),
                                        n_steps=n_stop, unit=unit,
                                        tables=_tables(stopping, n_stop, dt_s, factors, "stop"))
-    sharing = share_settings(model, [d.name for d in picked]) if model is not None else ()
+    sharing = (share_settings(model_with_shares(model, schedule.shares, source),
+                              [d.name for d in picked]) if model is not None else ())
     return SampledSchedule(schedule=schedule, source=source, dt_s=float(dt_s), n_steps=n,
                            unit=unit, tables=_tables(picked, n, dt_s, factors, "start"),
                            stop=stop_sampled, sharing=sharing)

@@ -240,3 +240,95 @@ def share_settings(model, names=None) -> tuple[ShareSetting, ...]:
                 torque_limit_fraction=d.slave.torque_limit_fraction, master=d.slave.master,
                 ratio=d.slave.ratio, delay_s=d.slave.delay_s))
     return tuple(out)
+
+
+SHARE_FIELDS = {"speed": "droop_percent", "slave": "ratio"}
+"""The share setting a commissioning engineer sets per control (the optimiser may choose
+it, ``[decision.shares]``): a speed loop's droop, a slave's ratio."""
+
+
+def share_value(drive) -> float:
+    """Drive ``drive``'s share setting (:data:`SHARE_FIELDS`) as the model sets it."""
+    if drive.control == "speed":
+        return float(drive.speed_control.droop_percent)
+    return float(drive.slave.ratio)
+
+
+def model_with_shares(model, shares, source: str = ""):
+    """``model`` with the share settings ``shares`` (drive name -> an object or dict with
+    ``ratio`` for a slave or ``droop_percent`` for a speed loop, e.g. a schedule's
+    :attr:`~seqopt.schema.schedule.Schedule.shares`); ``model`` itself when there are none.
+    A drive the model lacks, or a setting its control does not have, is an
+    :class:`~seqopt.errors.InputError` naming ``shares`` (``source`` the schedule)."""
+    from seqopt.errors import InputError
+
+    if not shares:
+        return model
+    drives = {d.name: d for d in model.drives}
+    for name, chosen in shares.items():
+        d = drives.get(name)
+        if d is None:
+            raise InputError(source, f"shares.{name}", f"unknown drive '{name}' (the model "
+                                                       f"has {', '.join(drives)})")
+        given = [k for k in ("ratio", "droop_percent")
+                 if (chosen.get(k) if isinstance(chosen, dict) else getattr(chosen, k, None))
+                 is not None]
+        if given != [SHARE_FIELDS.get(d.control)]:
+            raise InputError(source, f"shares.{name}",
+                             f"drive '{name}' is '{d.control}'-controlled: its share setting "
+                             f"is {SHARE_FIELDS.get(d.control, 'none')}, not "
+                             f"{' and '.join(given) or 'none'}")
+        value = float(chosen[given[0]] if isinstance(chosen, dict) else getattr(chosen, given[0]))
+        if d.control == "speed":
+            sc = d.speed_control.model_copy(update={"droop_percent": value})
+            drives[name] = d.model_copy(update={"speed_control": sc})
+        else:
+            sl = d.slave.model_copy(update={"ratio": value})
+            drives[name] = d.model_copy(update={"slave": sl})
+    return model.model_copy(update={"drives": list(drives.values())})
+
+
+def plan_with_shares(plan: ControlPlan, model, order, chosen: dict[int, object]) -> ControlPlan:
+    """``plan`` with the share settings of the drives ``chosen`` (running-order index ->
+    a number or a CasADi symbol: the droop in % of a speed loop, the ratio of a slave)
+    in place of the model's: the droop slopes and slave gains become lists whose chosen
+    entries are expressions, which the right-hand side takes as it takes numbers."""
+    droop = list(plan.droop_m_s_per_N)
+    gain = list(plan.slave_gain)
+    for k, value in chosen.items():
+        if k in plan.speed:
+            droop[plan.speed.index(k)] = dc.droop_slope_m_s_per_N(
+                value, model.running_speed_m_s, plan.rated_N[k])
+        else:
+            j = plan.slaves.index(k)
+            gain[j] = dc.slave_demand_N(1.0, plan.rated_N[plan.slave_master[j]],
+                                        plan.rated_N[k], value)
+    from dataclasses import replace
+
+    return replace(plan, droop_m_s_per_N=droop, slave_gain=gain)
+
+
+def linear_shared_forces_N(plan: ControlPlan, total_N):
+    """:func:`shared_forces_N` while no torque limit acts, in closed form (a list, running
+    order), for a plan whose droop slopes and slave gains may be symbols
+    (:func:`plan_with_shares`): the sharing loops' forces are ``lambda`` times their
+    slopes (droop: 1 / delta_k; where some loops are isochronous, their ratings, and the
+    droop loops none), each slave's its gain times its master's, and ``lambda`` makes them
+    sum to ``total_N``."""
+    iso = [k for j, k in enumerate(plan.speed)
+           if isinstance(plan.droop_m_s_per_N[j], float) and plan.droop_m_s_per_N[j] == 0.0]
+    slope = {}
+    for j, k in enumerate(plan.speed):
+        if iso:
+            slope[k] = float(plan.rated_N[k]) if k in iso else 0.0
+        else:
+            slope[k] = 1.0 / plan.droop_m_s_per_N[j]
+    weight = {k: slope[k] * (1.0 + sum(plan.slave_gain[j] for j in plan.slaves_of(k)))
+              for k in plan.speed}
+    lam = total_N / sum(weight.values())
+    out = [0.0] * len(plan.limit_N)
+    for k in plan.speed:
+        out[k] = lam * slope[k]
+        for j in plan.slaves_of(k):
+            out[plan.slaves[j]] = plan.slave_gain[j] * out[k]
+    return out

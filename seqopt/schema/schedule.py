@@ -24,6 +24,7 @@ from pydantic import Field, field_validator, model_validator
 
 from seqopt.errors import InputError
 from seqopt.schema.model import PLC_RESOLUTION_S, ConveyorModel, Strict
+from seqopt.schema.shares import ChosenShare
 
 Time = Annotated[float, Field(ge=0, le=1.0e5)]
 
@@ -91,6 +92,10 @@ class Schedule(Strict):
     drives: Annotated[list[DriveProfile], Field(min_length=1, max_length=100)]
     objective_value: float | None = None
     delays_s: list[float] | None = None
+    shares: Annotated[dict[str, ChosenShare] | None, Field(
+        description="Share settings the optimiser chose (drive -> its `ratio` or "
+                    "`droop_percent`, seqopt.schema.shares), which the schedule is run "
+                    "and exported with in place of the model's")] = None
 
     def check_start(self, source: str = "") -> "Schedule":
         """This schedule, if it is a start; a stop schedule is an :class:`InputError`
