@@ -3,86 +3,131 @@ the simulator directly.
 
 The sweep varies the problem's start duration (``problem.start.duration_s``), so every
 point runs the same model: a worker compiles it once per loading case and each point is
-then its simulations. Measured, on ``--points`` points of ``--problem``:
+then its simulations and its metrics. Measured, on ``--points`` points of ``--problem``:
 
-* ``direct_s``: the simulator called in a loop in this process, each loading case
-  compiled once (what a worker does), each point's schedule simulated on every case;
-* ``sweep_s`` for each worker count: :func:`seqopt.sweep.run_sweep` on a LocalCluster
-  of that many worker processes (:func:`seqopt.sweep.run.local_cluster`), from the submission of the points to the last record
-  saved (the cluster started and its workers' imports done beforehand; each worker's
-  compilation counted);
+* ``direct_s``: a loop in this process over the same points doing what a point does with
+  its runs: each loading case compiled once (what a worker does), each point's schedule
+  simulated on every case, the point's metrics and limit margins computed from its runs
+  (:func:`seqopt.sweep.worker.run_metrics`, the sweep's own); ``direct_metrics_s`` is the
+  metrics' part of it, so ``direct_s - direct_metrics_s`` is the simulator alone;
+* ``sweep_s`` for each worker count: :func:`seqopt.sweep.run_sweep` on a LocalCluster of
+  that many worker processes (:func:`seqopt.sweep.run.local_cluster`), from the
+  submission of the points to the last record saved (the cluster started beforehand;
+  each worker's compilation counted);
 * ``worker_busy_s``: the points' own wall times on the workers, summed (what is left of
-  ``sweep_s`` times the workers is dispatch, transfer and waiting);
+  ``sweep_s`` times the workers is dispatch, transfer and waiting); ``workers_cpu_s``:
+  the CPU time the worker processes used during the sweep (all their threads), beside
+  ``direct_cpu_s``, this process's during the direct loop;
 * ``speedup``: ``sweep_s`` of one worker over that of two (goal at least 1.7);
 * ``overhead_fraction``: one worker's ``sweep_s`` less ``direct_s``, over ``direct_s``:
   what the sweep adds per point (the point's model and problem built and validated from
-  documents, its limit margins and metrics, the task's dispatch and result, the point's
-  file written atomically) and, spread over the points, once per sweep (the client's
-  connection, the work sent to the workers, the points folder), goal at most 0.05.
+  documents, the task's dispatch and result, the point's file written atomically) and,
+  spread over the points, once per sweep (the client's connection, the work sent to the
+  workers, the points folder), goal at most 0.05; ``overhead_over_simulator_fraction``:
+  the same over the simulator alone (the metrics counted as overhead too).
 
-    python benchmarks/bench_sweep.py                # 1 km problem, 40 elements, 32 points
+Before anything is timed, this process and every worker run the same untimed point of
+another problem (``tests/data/smoke_problem.toml`` on 8 elements, through
+:func:`seqopt.sweep.worker.evaluate_point`): the imports a point needs (scipy.optimize for
+the statics of the limits is imported on first use, about 0.6 s), CasADi's integrator
+plugin and the schemas' first use are then paid by neither side, and no model the
+measurement uses is compiled in advance.
+
+The three measurements are repeated ``--repeat`` times, in an order that rotates from one
+repeat to the next (direct, 1 worker, 2 workers; then 1, 2, direct; ...), so that a change
+in the machine's load falls on all of them alike; the results are the medians over the
+repeats of each repeat's numbers. The load average is recorded before and after each
+measurement.
+
+    python benchmarks/bench_sweep.py                # 1 km problem, 40 elements, 32 points, 3 repeats
     python benchmarks/bench_sweep.py --problem tests/data/smoke_problem.toml \\
-        --elements 8 --points 4 --json                        # the smoke version
+        --elements 8 --points 4 --repeat 1 --json             # the smoke version
 
-Publish numbers measured on an otherwise idle machine only.
+Publish numbers measured on an otherwise idle machine, or say what the load was.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import statistics
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+ROOT = Path(__file__).resolve().parents[1]
+WARM_PROBLEM = ROOT / "tests" / "data" / "smoke_problem.toml"
+
 
 def sweep_text(problem: Path, elements: int, durations: list[float]) -> str:
-    values = ", ".join(f"{d:.6g}" for d in durations)
+    values = ", ".join(repr(d) for d in durations)
     return (f'problem = "{problem}"\nelements = {elements}\n\n[[parameters]]\n'
             f'path = "problem.start.duration_s"\nvalues = [{values}]\n\n'
             f'[task]\nkind = "simulate"\nstrategy = "concurrent"\n')
 
 
-def durations_for(lp, points: int) -> list[float]:
-    """Start durations from the problem's own to 1.5 times it."""
-    base = lp.problem.start.duration_s
-    return [base * (1.0 + 0.5 * i / max(points - 1, 1)) for i in range(points)]
+def durations_for(problem, points: int) -> list[float]:
+    """Start durations from the problem's own to 1.5 times it (6 significant digits: the
+    sweep file and the direct loop run the very same values)."""
+    base = problem.problem.start.duration_s
+    return [float(f"{base * (1.0 + 0.5 * i / max(points - 1, 1)):.6g}") for i in range(points)]
 
 
-def direct(lp, durations: list[float], elements: int) -> float:
-    """Seconds for the points' simulations called directly (cases compiled once)."""
+def direct(problem, durations: list[float], elements: int, tolerance: float) -> dict:
+    """The points' simulations and metrics called directly (cases compiled once): wall
+    seconds in all, of them the metrics', and this process's CPU seconds."""
     from seqopt.schema.problem import LoadedProblem
     from seqopt.simulate import compile_model, simulate
+    from seqopt.sweep.worker import run_metrics
 
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     compiled = {}
-    settle = lp.problem.decision.settle_s
+    metrics_s = 0.0
+    settle = problem.problem.decision.settle_s
     for d in durations:
-        problem = lp.problem.model_copy(update={
-            "start": lp.problem.start.model_copy(update={"duration_s": d})})
-        sched = LoadedProblem(problem, lp.model, lp.source).reference_schedule()
-        shapes = tuple(p.shape for p in sched.drives)
-        for case in lp.problem.loading:
+        p = problem.problem.model_copy(update={
+            "start": problem.problem.start.model_copy(update={"duration_s": d})})
+        point = LoadedProblem(p, problem.model, problem.source)
+        sched = point.reference_schedule()
+        shapes = tuple(s.shape for s in sched.drives)
+        runs = []
+        for case in p.loading:
             if case not in compiled:
-                compiled[case] = compile_model(lp.model, case, elements, shapes)
-            simulate(lp.model, sched, case, elements=elements, settle_s=settle,
-                     compiled=compiled[case])
-    return time.perf_counter() - t0
+                compiled[case] = compile_model(problem.model, case, elements, shapes)
+            runs.append(simulate(problem.model, sched, case, elements=elements,
+                                 settle_s=settle, compiled=compiled[case]))
+        t_m = time.perf_counter()
+        run_metrics(point, runs, tolerance)
+        metrics_s += time.perf_counter() - t_m
+    return {"direct_s": time.perf_counter() - t0, "direct_metrics_s": metrics_s,
+            "direct_cpu_s": time.process_time() - c0}
 
 
-def _warm():
-    """The imports a worker's first point would pay (the direct loop's process has them)."""
-    import seqopt.limits  # noqa: F401
-    import seqopt.schema.problem  # noqa: F401
-    import seqopt.simulate  # noqa: F401
-    import seqopt.statics  # noqa: F401
-    import seqopt.strategies  # noqa: F401
-    import seqopt.sweep.params  # noqa: F401
-    import seqopt.sweep.worker  # noqa: F401
+def warm_point(spec, values: dict) -> str:
+    """One untimed point of the warm-up sweep, then the worker's compiled models
+    forgotten (see the module docstring); its status."""
+    from seqopt.sweep.worker import clear_compiled, evaluate_point
+
+    rec = evaluate_point(spec, 0, values)
+    clear_compiled()
+    return rec["status"]
 
 
-def swept(sweep_file: Path, workers: int) -> dict:
+def warm_sweep(tmp: Path):
+    from seqopt.sweep import load_sweep
+
+    f = tmp / "warm.toml"
+    f.write_text(sweep_text(WARM_PROBLEM, 8, [8.0]))
+    return load_sweep(f)
+
+
+def _cpu_s() -> float:
+    return time.process_time()
+
+
+def swept(sweep_file: Path, workers: int, warm) -> dict:
     """One sweep on a fresh LocalCluster of ``workers`` processes (see the docstring)."""
     from distributed import Client
 
@@ -92,16 +137,24 @@ def swept(sweep_file: Path, workers: int) -> dict:
     loaded = load_sweep(sweep_file)
     with local_cluster(workers) as cluster, Client(cluster) as client, \
             tempfile.TemporaryDirectory() as out:
-        client.run(_warm)
+        status = client.run(warm_point, warm.spec, warm.points[0])
+        assert set(status.values()) == {"ok"}, status
+        cpu0 = client.run(_cpu_s)
         t0 = time.perf_counter()
         outcome = run_sweep(loaded, Path(out) / "sweep", scheduler=cluster.scheduler_address,
                             progress=False)
         wall = time.perf_counter() - t0
+        cpu1 = client.run(_cpu_s)
     bad = [r for r in outcome.records if r["status"] != "ok"]
     return {"workers": workers, "sweep_s": wall, "points_not_ok": len(bad),
             "per_point_s": wall / len(outcome.records),
             "worker_busy_s": sum(r["wall_time_s"] for r in outcome.records),
+            "workers_cpu_s": sum(cpu1[w] - cpu0[w] for w in cpu1),
             "compiled": sum(r["compiled"] for r in outcome.records)}
+
+
+def _median(rows: list[dict], key: str) -> float:
+    return statistics.median(r[key] for r in rows)
 
 
 def main(argv=None) -> int:
@@ -109,38 +162,88 @@ def main(argv=None) -> int:
     ap.add_argument("--problem", default="robinson2016_pouch_1km")
     ap.add_argument("--elements", type=int, default=40)
     ap.add_argument("--points", type=int, default=32)
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="measurements of each kind, interleaved (default 3)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     args = ap.parse_args(argv)
 
     from seqopt.schema.problem import load_problem
+    from seqopt.schema.sweep import Task
 
-    lp = load_problem(args.problem)
-    durations = durations_for(lp, args.points)
+    problem = load_problem(args.problem)
+    durations = durations_for(problem, args.points)
+    tolerance = Task.model_fields["limit_tolerance"].default
+    repeats = []
     with tempfile.TemporaryDirectory() as tmp:
-        sweep_file = Path(tmp) / "bench_sweep.toml"
-        sweep_file.write_text(sweep_text(Path(lp.source).resolve(), args.elements, durations))
-        runs = [swept(sweep_file, n) for n in (1, 2)]
-    direct_s = direct(lp, durations, args.elements)
-    one, two = runs
-    out = {"problem": lp.source, "elements": args.elements, "points": args.points,
-           "loading": list(lp.problem.loading), "direct_s": direct_s,
-           "direct_per_point_s": direct_s / args.points, "runs": runs,
-           "speedup": one["sweep_s"] / two["sweep_s"],
-           "overhead_per_point_s": (one["sweep_s"] - direct_s) / args.points,
-           "overhead_fraction": (one["sweep_s"] - direct_s) / direct_s}
+        tmp = Path(tmp)
+        warm = warm_sweep(tmp)
+        assert warm_point(warm.spec, warm.points[0]) == "ok"
+        sweep_file = tmp / "bench_sweep.toml"
+        sweep_file.write_text(sweep_text(Path(problem.source).resolve(), args.elements,
+                                         durations))
+        kinds = ["direct", 1, 2]
+        for r in range(args.repeat):
+            rep, load = {}, {}
+            for kind in kinds[r % 3:] + kinds[:r % 3]:
+                before = os.getloadavg()[0]
+                if kind == "direct":
+                    rep.update(direct(problem, durations, args.elements, tolerance))
+                else:
+                    rep[kind] = swept(sweep_file, kind, warm)
+                load[str(kind)] = [before, os.getloadavg()[0]]
+            one, two = rep[1], rep[2]
+            simulator_s = rep["direct_s"] - rep["direct_metrics_s"]
+            repeats.append({
+                "direct_s": rep["direct_s"], "direct_metrics_s": rep["direct_metrics_s"],
+                "direct_cpu_s": rep["direct_cpu_s"], "runs": [one, two],
+                "speedup": one["sweep_s"] / two["sweep_s"],
+                "overhead_per_point_s": (one["sweep_s"] - rep["direct_s"]) / args.points,
+                "overhead_fraction": (one["sweep_s"] - rep["direct_s"]) / rep["direct_s"],
+                "overhead_over_simulator_fraction": (one["sweep_s"] - simulator_s) / simulator_s,
+                "cpu_overhead_fraction": (one["workers_cpu_s"] - rep["direct_cpu_s"])
+                / rep["direct_cpu_s"],
+                "load_average": load})
+    runs = [{"workers": n, **{k: statistics.median(rp["runs"][n - 1][k] for rp in repeats)
+                              for k in ("sweep_s", "per_point_s", "worker_busy_s",
+                                        "workers_cpu_s")},
+             "points_not_ok": max(rp["runs"][n - 1]["points_not_ok"] for rp in repeats),
+             "compiled": max(rp["runs"][n - 1]["compiled"] for rp in repeats)}
+            for n in (1, 2)]
+    loads = [x for rp in repeats for pair in rp["load_average"].values() for x in pair]
+    out = {"problem": problem.source, "elements": args.elements, "points": args.points,
+           "loading": list(problem.problem.loading), "repeat": args.repeat,
+           "direct_s": _median(repeats, "direct_s"),
+           "direct_metrics_s": _median(repeats, "direct_metrics_s"),
+           "direct_cpu_s": _median(repeats, "direct_cpu_s"),
+           "direct_per_point_s": _median(repeats, "direct_s") / args.points, "runs": runs,
+           **{k: _median(repeats, k) for k in (
+               "speedup", "overhead_per_point_s", "overhead_fraction",
+               "overhead_over_simulator_fraction", "cpu_overhead_fraction")},
+           "load_average_range": [min(loads), max(loads)], "repeats": repeats}
     if args.json:
         print(json.dumps(out, indent=1))
         return 0
-    print(f"{lp.source}: {args.points} points x {len(lp.problem.loading)} loading case(s), "
-          f"{args.elements} elements")
-    print(f"  direct: {direct_s:.2f} s ({out['direct_per_point_s']:.3f} s per point)")
+    print(f"{problem.source}: {args.points} points x {len(problem.problem.loading)} loading "
+          f"case(s), {args.elements} elements; medians of {args.repeat} interleaved repeats "
+          f"(load average {min(loads):.2f} to {max(loads):.2f})")
+    print(f"  direct: {out['direct_s']:.2f} s ({out['direct_per_point_s']:.3f} s per point; "
+          f"of it the metrics {out['direct_metrics_s']:.2f} s; CPU {out['direct_cpu_s']:.2f} s)")
     for r in runs:
         print(f"  sweep, {r['workers']} worker(s): {r['sweep_s']:.2f} s "
               f"({r['per_point_s']:.3f} s per point, {r['compiled']} model(s) compiled; "
-              f"the workers busy with points for {r['worker_busy_s']:.2f} s in all)")
+              f"the workers busy with points for {r['worker_busy_s']:.2f} s in all, "
+              f"CPU {r['workers_cpu_s']:.2f} s)")
     print(f"  speed-up of two workers over one: {out['speedup']:.2f} (goal >= 1.7)")
     print(f"  overhead per point: {out['overhead_per_point_s'] * 1e3:.1f} ms, "
-          f"{100 * out['overhead_fraction']:.1f} % of a direct point (goal <= 5 %)")
+          f"{100 * out['overhead_fraction']:.1f} % of a direct point (goal <= 5 %); "
+          f"{100 * out['overhead_over_simulator_fraction']:.1f} % over the simulator alone; "
+          f"CPU {100 * out['cpu_overhead_fraction']:.1f} %")
+    for i, rp in enumerate(repeats):
+        print(f"  repeat {i + 1}: direct {rp['direct_s']:.2f} s, 1 worker "
+              f"{rp['runs'][0]['sweep_s']:.2f} s, 2 workers {rp['runs'][1]['sweep_s']:.2f} s; "
+              f"speed-up {rp['speedup']:.2f}, overhead {100 * rp['overhead_fraction']:.1f} %; "
+              f"load {min(x for p in rp['load_average'].values() for x in p):.2f}-"
+              f"{max(x for p in rp['load_average'].values() for x in p):.2f}")
     return 0
 
 

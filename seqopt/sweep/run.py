@@ -130,23 +130,40 @@ def _sigint_ignored():
         signal.signal(signal.SIGINT, old)
 
 
+# Dask settings of the local cluster's processes (workers, nannies, scheduler). A point
+# runs on the worker's task thread while the worker's event loop thread wakes for its
+# periodic callbacks; every wake-up takes the GIL (and, on a busy machine, can hold it
+# while the system runs something else). With Dask's defaults a worker wakes about 65
+# times a second (the event-loop tick every 20 ms, the memory monitor every 100 ms, the
+# system monitor every 500 ms, ...), and its other threads used about 2 % of a core beside
+# a busy point (0.34-0.41 s of CPU in an 18 s sweep); with these, about 5 times a second
+# and 0.12 s. The statistical profiler samples every thread's stack each 10 ms: about 8 %
+# of a point's time, for a dashboard nobody looks at here.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",        # event-loop health check (default 20ms)
+    "distributed.admin.system-monitor.interval": "5s",  # CPU/memory/IO samples (500ms)
+    "distributed.admin.system-monitor.gil.enabled": False,  # GIL sampling (with gilknocker)
+    "distributed.worker.memory.monitor-interval": "1s",  # memory limits (100ms)
+}
+
+
 @contextmanager
 def local_cluster(workers: int | None = None):
     """A ``LocalCluster`` of ``workers`` worker processes (default: the machine's cores)
-    with one thread each, SIGINT ignored (see :func:`_sigint_ignored`), no statistical
-    profiler and glibc's own memory-trim threshold, closed after the block."""
+    with one thread each, SIGINT ignored (see :func:`_sigint_ignored`), Dask's settings
+    :data:`LOCAL_CLUSTER_CONFIG` (no statistical profiler, fewer wake-ups) and glibc's own
+    memory-trim threshold, closed after the block."""
     import dask
     from distributed import LocalCluster
 
     n = workers or os.cpu_count() or 1
-    # the workers' statistical profiler samples every thread's stack each 10 ms: about 8 %
-    # of a point's time, for a dashboard nobody looks at here. The nanny's
-    # MALLOC_TRIM_THRESHOLD_ (64 KiB) fixes glibc's thresholds, so that every array of a
-    # simulation above them is mapped and unmapped anew: a point ran about 20 % slower
-    # with it; the workers keep glibc's own, adaptive thresholds instead
+    # The nanny's MALLOC_TRIM_THRESHOLD_ (64 KiB) fixes glibc's thresholds, so that every
+    # array of a simulation above them is mapped and unmapped anew: a point ran about 20 %
+    # slower with it; the workers keep glibc's own, adaptive thresholds instead
     environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()
                if k != "MALLOC_TRIM_THRESHOLD_"}
-    with _sigint_ignored(), dask.config.set({"distributed.worker.profile.enabled": False,
+    with _sigint_ignored(), dask.config.set({**LOCAL_CLUSTER_CONFIG,
                                              "distributed.nanny.pre-spawn-environ": environ}):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                dashboard_address=":0", silence_logs=logging.ERROR)

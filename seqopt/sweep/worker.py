@@ -48,13 +48,15 @@ def model_key(model) -> str:
 
 
 def compiled_model(model, loading: str, elements: int | None, shapes: tuple[str, ...],
-                   cache_size: int):
+                   cache_size: int, key: str | None = None):
     """(the compiled model, seconds spent compiling it here: 0 when it was cached).
 
-    The worker keeps ``cache_size`` compiled models, dropping the least recently used."""
+    ``key``: the model's :func:`model_key` where the caller has it (a point asks once
+    for each loading case of one model). The worker keeps ``cache_size`` compiled models,
+    dropping the least recently used."""
     from seqopt.simulate import compile_model
 
-    key = (model_key(model), loading, elements, shapes)
+    key = (key or model_key(model), loading, elements, shapes)
     if key in _COMPILED:
         _COMPILED.move_to_end(key)
         return _COMPILED[key], 0.0
@@ -64,6 +66,11 @@ def compiled_model(model, loading: str, elements: int | None, shapes: tuple[str,
     while len(_COMPILED) > cache_size:
         _COMPILED.popitem(last=False)
     return compiled, time.perf_counter() - t0
+
+
+def clear_compiled() -> None:
+    """Forget this process's compiled models."""
+    _COMPILED.clear()
 
 
 def _worker_name() -> str:
@@ -150,9 +157,10 @@ def simulate_cases(spec: WorkSpec, lp, schedule) -> tuple[list, float, int]:
     schedule = schedule.for_model(lp.model)
     shapes = tuple(d.shape for d in schedule.drives)
     n_el = _elements(spec, lp)
+    key = model_key(lp.model)
     runs, compile_s, compiled_n = [], 0.0, 0
     for case in lp.problem.loading:
-        compiled, dt = compiled_model(lp.model, case, n_el, shapes, task.compiled_cache)
+        compiled, dt = compiled_model(lp.model, case, n_el, shapes, task.compiled_cache, key)
         compile_s += dt
         compiled_n += dt > 0
         runs.append(simulate(lp.model, schedule, case, task.event, None, n_el, _settle_s(spec, lp),
