@@ -362,9 +362,10 @@ def switch_times_s(schedule: Schedule, t_stop_s: float = NEVER_S,
 
 
 def integrate(compiled: CompiledModel, p: np.ndarray, t_end_s: float, sample_dt_s: float,
-              cuts_s=(), rtol: float = 1e-6, atol: float = 1e-6):
-    """Integrate from rest to ``t_end_s``, sampled every ``sample_dt_s``, restarting the
-    integrator at each time in ``cuts_s`` (where the equations switch).
+              cuts_s=(), rtol: float = 1e-6, atol: float = 1e-6, y0: np.ndarray | None = None):
+    """Integrate from rest (or from the state ``y0``) to ``t_end_s``, sampled every
+    ``sample_dt_s``, restarting the integrator at each time in ``cuts_s`` (where the
+    equations switch).
 
     Returns (t, states (n_states x n_t), wall time of the integration alone, excluding the
     construction of the integrators).
@@ -378,7 +379,7 @@ def integrate(compiled: CompiledModel, p: np.ndarray, t_end_s: float, sample_dt_
         if not cuts or t - cuts[-1] > 1e-6:
             cuts.append(t)
     bounds = [0.0, *cuts, t_end_s]
-    y = dyn.initial_state()
+    y = dyn.initial_state() if y0 is None else np.asarray(y0, float)
     states, times = [y[:, None]], [np.array([0.0])]
     integration_time = 0.0
     for a, b in zip(bounds, bounds[1:]):
@@ -416,22 +417,33 @@ def simulate(model: ConveyorModel, schedule: Schedule, loading: str = "empty",
              event: str = "start", at_s: float | None = None, elements: int | None = None,
              settle_s: float = 5.0, sample_dt_s: float = 0.02, rtol: float = 1e-6,
              atol: float = 1e-6, compiled: CompiledModel | None = None) -> SimulationResult:
-    """Simulate ``schedule`` on ``model`` from rest for one loading case and event.
+    """Simulate ``schedule`` on ``model`` for one loading case and event.
 
-    ``schedule`` is a start (:meth:`Schedule.check_start`): the run begins at rest, and a
-    stop (``event="stop"``) plays the start mirrored."""
+    A start schedule begins at rest, and a stop (``event="stop"``) plays the start
+    mirrored after it. A stop schedule (``kind`` stop, event ``stop``) begins in the
+    steady running state at its speed (:func:`running_state`) with the stop command at
+    t = 0, and ``settle_s`` after its end Ts."""
     t_wall = time.perf_counter()
-    schedule = schedule.check_start().for_model(model)
+    if schedule.kind == "stop" and event != "stop":
+        raise InputError("", "kind", f"a 'stop' schedule runs as event 'stop' (from steady "
+                                     f"running), not as event '{event}'")
+    schedule = (schedule if schedule.kind == "stop" else schedule.check_start()).for_model(model)
     if settle_s < 0:
         raise InputError("", "settle_s", "must not be negative")
     if compiled is None:
         compiled = compile_model(model, loading, elements,
                                  shapes=tuple(d.shape for d in schedule.drives))
     dyn = compiled.dyn
-    t_end, t_stop, t_fail, start_end = _event_times(schedule, event, at_s, settle_s)
+    y0 = None
+    if schedule.kind == "stop":
+        Ts = schedule.duration_s
+        t_end, t_stop, t_fail, start_end = Ts + settle_s, 0.0, None, Ts
+        y0 = running_state(compiled, schedule.drives[0].speed_m_s)
+    else:
+        t_end, t_stop, t_fail, start_end = _event_times(schedule, event, at_s, settle_s)
     p = parameter_vector(dyn, schedule, t_stop, NEVER_S if t_fail is None else t_fail)
     cuts = switch_times_s(schedule, t_stop, t_fail)
-    t, X, integration_time = integrate(compiled, p, t_end, sample_dt_s, cuts, rtol, atol)
+    t, X, integration_time = integrate(compiled, p, t_end, sample_dt_s, cuts, rtol, atol, y0)
     n_t = len(t)
     out = compiled.mapped("out", n_t)
     tension, traction, vref, xc = out(t[None, :], X, np.tile(p[:, None], (1, n_t)))
@@ -450,6 +462,84 @@ def simulate(model: ConveyorModel, schedule: Schedule, loading: str = "empty",
         states=X)
     result.wall_time_s = time.perf_counter() - t_wall
     return result
+
+
+def running_state(compiled: CompiledModel, speed_m_s: float, settle_s: float = 60.0,
+                  iterations: int = 8, tol: float = 1e-6) -> np.ndarray:
+    """The steady running state at ``speed_m_s``: what a stop begins from, N, m, m/s.
+
+    Every belt node at ``speed_m_s`` and nothing changing: the element forces, the
+    displacements between drives, the take-up's travel and the pouches' suspended masses
+    solve the model's own right-hand side (``ode_held`` with every drive at the speed and
+    no acceleration) set to zero, by Newton's method from the state at rest (the
+    equations are linear there but for the pouch links, so a step or two). Displacements
+    are measured from the velocity-held drives' nodes, which are all at 0: equal
+    displacement from rest leaves every section between them its length at rest. A model
+    without a velocity-held drive (or with speed loops and slaves, whose controllers' states
+    have no steady equation of their own) is run to the state instead: the model's
+    concurrent start to ``speed_m_s``, then ``settle_s`` at speed. The state is cached on
+    ``compiled`` per speed."""
+    import casadi as ca
+    import scipy.linalg
+
+    key = ("running_state", float(speed_m_s))
+    if key in compiled._maps:
+        return compiled._maps[key].copy()
+    dyn = compiled.dyn
+    sl = dyn.slices()
+    n, K = dyn.n_nodes, dyn.n_drives
+    held = [dyn.drive_nodes[k] for k in range(K) if dyn.velocity_controlled[k]]
+    y = dyn.initial_state()
+    if not held or dyn.control.speed or dyn.control.lagged:
+        from seqopt.schema.schedule import concurrent_schedule
+
+        sched = concurrent_schedule(dyn.mesh.model)
+        sched = sched.model_copy(update={"drives": [
+            d.model_copy(update={"speed_m_s": float(speed_m_s),
+                                 "creep_speed_m_s": min(d.creep_speed_m_s, 0.5 * speed_m_s)})
+            for d in sched.drives]})
+        run = simulate(dyn.mesh.model, sched, dyn.mesh.loading, compiled=compiled,
+                       settle_s=settle_s)
+        y = run.states[:, -1].copy()
+        ref = float(np.mean(y[sl["x"]][list(dyn.drive_nodes)]))
+    else:
+        ref = 0.0
+        y[sl["v"]] = speed_m_s
+        y[sl["vs"]] = speed_m_s
+        y[sl["vc"]] = 0.0
+        fixed = set(range(sl["v"].start, sl["v"].stop)) | set(range(sl["vs"].start,
+                                                                  sl["vs"].stop))
+        fixed |= {sl["vc"].start} | {sl["x"].start + i for i in held}
+        if dyn.takeup_kind == "winch_displacement":
+            fixed.add(sl["xc"].start)
+        unknown = np.array([i for i in range(dyn.n_states) if i not in fixed], int)
+        # the rates that must vanish: of the speeds (but the held nodes'), forces, take-up
+        rows = [sl["v"].start + i for i in range(n) if i not in held]
+        rows += list(range(sl["F"].start, sl["F"].stop))
+        if dyn.takeup_kind != "winch_displacement":
+            rows.append(sl["vc"].start)
+        rows += list(range(sl["vs"].start, sl["vs"].stop))
+        u = ca.SX.sym("u", len(unknown))
+        Y = ca.SX(ca.DM(y))
+        for j, i in enumerate(unknown):
+            Y[int(i)] = u[j]
+        f = compiled.ode_held(Y, ca.DM.ones(K) * speed_m_s, ca.DM.zeros(K))[rows]
+        fun = ca.Function("steady", [u], [f, ca.jacobian(f, u)])
+        x = y[unknown].copy()
+        for _ in range(iterations):
+            r, J = fun(x)
+            r = np.asarray(r).ravel()
+            if np.max(np.abs(r)) < tol:
+                break
+            x -= scipy.linalg.solve(np.asarray(J), r)
+        else:
+            raise ComputationError(f"no steady running state at {speed_m_s} m/s: the "
+                                   f"residual stays at {np.max(np.abs(r)):.3g}")
+        y[unknown] = x
+    y[sl["x"]] -= ref
+    y[sl["xs"]] -= ref
+    compiled._maps[key] = y
+    return y.copy()
 
 
 def _limits_and_slip(mesh: Mesh, tension: np.ndarray, traction: np.ndarray):

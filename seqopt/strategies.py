@@ -9,6 +9,15 @@
 
 Equal displacement (eq 6.26): every drive travels the reference profile's distance by Ts,
 so no tension is locked in between drives.
+
+Their counterparts for a controlled stop (``kind`` stop, :data:`STOP_STRATEGIES`):
+
+* ``concurrent-stop``: every drive on the mirrored reference profile at once, slowing down
+  at the stop command (:meth:`LoadedProblem.reference_schedule` of a stop);
+* ``sequenced-stop``: each drive begins to slow down later by the wave travel time from the
+  drive before, in the sequenced starts' order (the drive next to the take-up first,
+  against the belt's travel); all come to rest together, each S-curve ending earlier
+  for equal displacement (:func:`sequenced_stop_schedule`).
 """
 
 from __future__ import annotations
@@ -28,6 +37,7 @@ from seqopt.schema.schedule import DriveProfile, Schedule, concurrent_schedule
 from seqopt.simulate import compile_model, integrate
 
 STRATEGIES = ("concurrent", "sequenced-accel", "sequenced-breakaway")
+STOP_STRATEGIES = ("concurrent-stop", "sequenced-stop")
 
 
 def reference_profile(model: ConveyorModel, duration_s: float | None = None) -> DriveProfile:
@@ -179,6 +189,52 @@ def sequenced_schedule(model: ConveyorModel, strategy: str, delays_s: list[float
             raise InputError("", "delays", f"drive {d.name}: {reason}") from None
     return Schedule(model=model.meta.name, strategy=strategy, drives=drives,
                     delays_s=[float(d) for d in delays_s])
+
+
+def stop_distance_m(S0_s, S1_s, S2_s, S3_s, creep_speed_m_s, speed_m_s) -> float:
+    """Distance a drive travels from the stop command to standstill on a stop profile with
+    instants ``S0..S3`` from the command (slowing from v at S0, at the creep speed v_c from
+    S1 to S2, at rest from S3; eq 6.26 mirrored), m:
+    x = v S0 + (v + v_c)(S1 - S0)/2 + v_c (S2 - S1) + v_c (S3 - S2)/2."""
+    v, vc = speed_m_s, creep_speed_m_s
+    return v * S0_s + 0.5 * (v + vc) * (S1_s - S0_s) + vc * (S2_s - S1_s) + 0.5 * vc * (S3_s - S2_s)
+
+
+def sequenced_stop_schedule(reference: Schedule, delays_s) -> Schedule:
+    """The sequenced stop (see the module docstring) from the concurrent stop
+    ``reference`` (drives in running order, all alike) and the wave delays ``delays_s``
+    (D1->D2, D2->D3, ... in running order, seconds or :class:`WaveDelay` records).
+
+    Drive k begins to slow down at its offset o_k after the stop command (the sum of the
+    delays after it: :func:`_offsets_s`, as the sequenced starts' S-curves), keeps the
+    reference's creep and ramp to rest, and ends its S-curve where equal displacement
+    puts it (:func:`stop_distance_m` solved for S1)."""
+    ref = reference.drives[0]
+    Ts, v, vc = ref.Ts_s, ref.speed_m_s, ref.creep_speed_m_s
+    S0, S1, S2, S3 = Ts - ref.Tf_s, Ts - ref.T2_s, Ts - ref.T1_s, Ts - ref.T0_s
+    distance = stop_distance_m(S0, S1, S2, S3, vc, v)
+    names = [d.name for d in reference.drives]
+    delays_s = _delay_seconds(delays_s, names)
+    off = _offsets_s(delays_s, names)
+    drives = []
+    for d, o in zip(reference.drives, off):
+        s0 = S0 + o
+        # x is linear in S1 with slope (v - v_c) / 2
+        s1 = S1 + (distance - stop_distance_m(s0, S1, S2, S3, vc, v)) / (0.5 * (v - vc))
+        if s1 - s0 < PLC_RESOLUTION_S - 1e-9:
+            raise InputError("", "delays", f"drive {d.name} (delayed {o:.4g} s by the delays): "
+                                           f"the stop cannot close: equal displacement needs "
+                                           f"its S-curve to end at {s1:.4f} s, before it "
+                                           f"begins at {s0:.4f} s (plus {PLC_RESOLUTION_S} s)")
+        prof = ref.model_copy(update={"name": d.name, "T2_s": Ts - s1,
+                                      "Tf_s": Ts - s0})
+        try:
+            drives.append(DriveProfile.model_validate(prof.model_dump()))
+        except ValidationError as err:
+            _, reason = format_validation_error(DriveProfile, err)
+            raise InputError("", "delays", f"drive {d.name}: {reason}") from None
+    return Schedule(model=reference.model, strategy="sequenced-stop", kind="stop",
+                    drives=drives, delays_s=[float(d) for d in delays_s])
 
 
 def make_schedule(model: ConveyorModel, strategy: str, delays_s: list[float] | None = None,
