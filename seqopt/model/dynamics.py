@@ -55,6 +55,7 @@ from seqopt.model.mesh import Mesh, lump_to_nodes
 from seqopt.model.rest import node_gravity_N, rest_tensions_N
 from seqopt.physics import _math as m
 from seqopt.physics import belt as bp
+from seqopt.physics import brake as bk
 from seqopt.physics import drive_control as dc
 from seqopt.physics import profiles
 from seqopt.physics.gravity import GRAVITY_M_S2, gravity_force_N
@@ -112,6 +113,10 @@ class BeltDynamics:
     pouch_shear_k_N_per_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     pouch_shear_rest_N: np.ndarray = field(default_factory=lambda: np.zeros(0))
     anti_rollback_N_s_per_m: float = 0.0
+    # per drive: the brake's delay after a power failure and its force ramp
+    # (seqopt.physics.brake), s
+    brake_delay_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    brake_ramp_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     # speed loops and slaves (drives indexed in running order)
     control: ControlPlan = field(default_factory=ControlPlan)
 
@@ -304,17 +309,36 @@ class BeltDynamics:
         powered = m.if_else(t < t_fail, 1.0, 0.0)
         return [r[0] for r in refs], [r[1] for r in refs], powered
 
-    def rhs(self, t, y, p, lib):
-        """dy/dt of the whole model at time t under the parameters ``p`` (the drives'
-        profiles, see the module docstring), on CasADi symbols (``lib`` = casadi)."""
-        v_ref, a_ref, powered = self.drive_inputs(t, p)
-        return self.rhs_given_reference(y, v_ref, a_ref, powered, lib)
+    def applied_brakes_N(self, t, p, brakes=None):
+        """Each drive's applied brake force at time t (N, a list in running order): its
+        full force after its delay and ramp from the power failure of ``p``
+        (:func:`seqopt.physics.brake.applied_brake_force_N`). ``brakes``, a list of
+        (delay_s, ramp_s, force_N) per drive (numbers or symbols), replaces the model's."""
+        t_fail = p[PARAMS_PER_DRIVE * self.n_drives]
+        if brakes is None:
+            brakes = [(self._brake_timing(k) + (self.brake_force_N[k],))
+                      for k in range(self.n_drives)]
+        return [bk.applied_brake_force_N(t - t_fail, d, r, f) for d, r, f in brakes]
 
-    def rhs_given_reference(self, y, v_ref, a_ref, powered, lib):
+    def _brake_timing(self, k) -> tuple[float, float]:
+        delay = float(self.brake_delay_s[k]) if len(self.brake_delay_s) else 0.0
+        ramp = float(self.brake_ramp_s[k]) if len(self.brake_ramp_s) else 0.0
+        return delay, ramp
+
+    def rhs(self, t, y, p, lib, brakes=None):
+        """dy/dt of the whole model at time t under the parameters ``p`` (the drives'
+        profiles, see the module docstring), on CasADi symbols (``lib`` = casadi);
+        ``brakes`` as in :meth:`applied_brakes_N`."""
+        v_ref, a_ref, powered = self.drive_inputs(t, p)
+        return self.rhs_given_reference(y, v_ref, a_ref, powered, lib,
+                                        self.applied_brakes_N(t, p, brakes))
+
+    def rhs_given_reference(self, y, v_ref, a_ref, powered, lib, brake_N=None):
         """dy/dt of the whole model for given drive references (lists of speeds and
         accelerations in running order) and power (1 or 0): the one right-hand side,
         which :meth:`rhs` feeds from the breakpoint profiles of ``p`` and the optimiser
-        from profiles it evaluates segment by segment on its own mesh."""
+        from profiles it evaluates segment by segment on its own mesh. ``brake_N``: each
+        drive's applied brake force without power (default its full force)."""
         n = self.n_nodes
         st, total, net, pouch = self._forces(y, lib)
         x, v, F, xc, vc, xs, vs = (st[k] for k in ("x", "v", "F", "xc", "vc", "xs", "vs"))
@@ -335,7 +359,8 @@ class BeltDynamics:
 
         motor, dz, dphi = self._motors(st, v_ref, powered)
         for k, i in enumerate(self.drive_nodes):
-            force = self.free_drive_force_N(k, motor[k], v[i], powered)
+            force = self.free_drive_force_N(k, motor[k], v[i], powered,
+                                            None if brake_N is None else brake_N[k])
             free = dv[i] + force / self._drive_node_mass(k)
             dv[i] = (powered * a_ref[k] + (1 - powered) * free if self.velocity_controlled[k]
                      else free)
@@ -405,12 +430,14 @@ class BeltDynamics:
             motor[k] = limited_N(c.slave_gain[j] * c.rated_N[master] * per_unit, c.limit_N[k])
         return motor, dz, dphi
 
-    def free_drive_force_N(self, k, motor, v, powered):
+    def free_drive_force_N(self, k, motor, v, powered, brake_N=None):
         """Force of drive k on its node when the node is free (N): its motor's force
         (:meth:`_motors`) while powered (``v`` the node's speed, m/s); after a power
-        failure the holding brake (a smooth Coulomb force); and the anti-rollback (a
-        one-way viscous stop)."""
-        brake = -self.brake_force_N[k] * m.tanh(v / 0.01)
+        failure the holding brake, applied with force ``brake_N`` (default its full
+        force), as a smooth Coulomb force (:func:`seqopt.physics.brake.brake_force_on_belt_N`);
+        and the anti-rollback (a one-way viscous stop)."""
+        brake = bk.brake_force_on_belt_N(self.brake_force_N[k] if brake_N is None else brake_N,
+                                         v)
         rollback = -self.anti_rollback_N_s_per_m * m.fmin(v, 0.0)
         return powered * motor + (1 - powered) * brake + rollback
 
@@ -425,13 +452,14 @@ class BeltDynamics:
         return (self.mass_kg[i] * a_ref[k] - net[i] + self.gravity_N[i]
                 + self.drag_N(v[i], self.drag_other_N[i], self.drag_irr_N[i]))
 
-    def outputs(self, t, y, p, lib):
+    def outputs(self, t, y, p, lib, brakes=None):
         """Element tensions (N), drive tractions (N), drive reference speeds (m/s), take-up
-        travel (m) at time t under the parameters ``p``."""
+        travel (m) at time t under the parameters ``p`` (``brakes``: see :meth:`rhs`)."""
         v_ref, a_ref, powered = self.drive_inputs(t, p)
-        return self.outputs_given_reference(y, v_ref, a_ref, powered, lib)
+        return self.outputs_given_reference(y, v_ref, a_ref, powered, lib,
+                                            self.applied_brakes_N(t, p, brakes))
 
-    def outputs_given_reference(self, y, v_ref, a_ref, powered, lib):
+    def outputs_given_reference(self, y, v_ref, a_ref, powered, lib, brake_N=None):
         """:meth:`outputs` for given drive references and power (see
         :meth:`rhs_given_reference`)."""
         st, total, net, _pouch = self._forces(y, lib)
@@ -439,7 +467,8 @@ class BeltDynamics:
         motor, _dz, _dphi = self._motors(st, v_ref, powered)
         tractions = []
         for k, i in enumerate(self.drive_nodes):
-            free = self.free_drive_force_N(k, motor[k], v[i], powered)
+            free = self.free_drive_force_N(k, motor[k], v[i], powered,
+                                           None if brake_N is None else brake_N[k])
             if self.velocity_controlled[k]:
                 held = self._held_traction_N(k, net, a_ref, v)
                 tractions.append(powered * held + (1 - powered) * free)
@@ -552,6 +581,8 @@ def build_dynamics(mesh: Mesh, shapes: tuple[str, ...] | None = None,
         velocity_controlled=tuple(d.control == "velocity" for d in order),
         rated_traction_N=rated, speed_gain_N_s_per_m=gain,
         brake_force_N=np.array([d.brake_force_N for d in order]),
+        brake_delay_s=np.array([d.brake_delay_s for d in order]),
+        brake_ramp_s=np.array([d.brake_ramp_s for d in order]),
         takeup_node=t_node, takeup_kind=tk.kind, takeup_mass_kg=tu_mass, takeup_load_N=tu_load,
         takeup_rot_mass_kg=rot_mass, travel_min_m=tk.travel_min_m, travel_max_m=tk.travel_max_m,
         stop_stiffness_N_per_m=100.0 * k_static, takeup_damping_N_s_per_m=tk.damping_N_s_per_m,

@@ -404,7 +404,10 @@ class Drive(Strict):
     10 F_rated per m/s); ``speed`` is a variable-speed drive with the PI speed controller
     and droop of its ``[speed_control]`` table; ``slave`` follows a master's torque by its
     ``[slave]`` table. ``speed``, ``torque`` and ``slave`` drives need a rating.
-    ``brake_force_N`` is the holding brake applied after a power failure.
+    ``brake_force_N`` is the holding brake applied after a power failure (at the belt
+    line): it sets ``brake_delay_s`` after the power fails and reaches its full force
+    over ``brake_ramp_s`` (:mod:`seqopt.physics.brake`; both 0 by default: full force
+    from the instant of the failure).
     """
 
     name: Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.\-]+$")]
@@ -424,9 +427,18 @@ class Drive(Strict):
     slave: Annotated[SlaveControl | None, Field(
         description="The master followed and the ratio (control `slave`).")] = None
     brake_force_N: NonNegForce = 0.0
+    brake_delay_s: Annotated[float, Field(
+        ge=0, le=600.0, description="Time from the power failure to the brake touching.")] = 0.0
+    brake_ramp_s: Annotated[float, Field(
+        ge=0, le=600.0, description="Time from the brake touching to its full force "
+                                    "(smoothstep; 0: at once).")] = 0.0
 
     @model_validator(mode="after")
     def _consistent(self):
+        for name in ("brake_delay_s", "brake_ramp_s"):
+            if getattr(self, name) > 0 and self.brake_force_N == 0:
+                raise ValueError(f"{name} is given for a drive without a brake "
+                                 f"(brake_force_N is 0)")
         if self.control != "velocity" and (self.rated_traction_N is None
                                            and self.rated_torque_N_m is None):
             raise ValueError(f"a drive with control '{self.control}' needs rated_traction_N "
