@@ -365,3 +365,36 @@ def test_element_shifts_carry_the_fine_mesh_margin_to_the_coarse_points():
             assert (at - shift <= fine_at + 1e-9).all()
             # where the coarse margin is the smaller everywhere near a point, no shift
             assert (shift[at <= np.minimum(fine_at, mf.min(axis=1, keepdims=True))] == 0).all()
+
+
+def test_a_coarse_mesh_that_cannot_meet_the_shifted_limits_moves_the_nlp(monkeypatch):
+    """When the problem's mesh fails the forward check where the coarse NLP's passes, and
+    the coarse NLP cannot meet its limits shifted by what the problem's mesh loses, the
+    next round solves on the problem's mesh (not a failure of the whole optimisation)."""
+    import seqopt.optimise.solve as solve
+
+    problem = load_problem(SMOKE)
+    opt = problem.problem.solver.model_copy(update={"coarse_elements": 8})
+    real_verify, real_solve = solve.verify, solve.solve_nlp
+    calls = {"fine checks": 0, "shifted solves": 0}
+
+    def verify(*args, agreement=None, **kw):
+        out = real_verify(*args, agreement=agreement, **kw)
+        if agreement is not None and calls["fine checks"] == 0:
+            calls["fine checks"] += 1    # the first check on the problem's mesh fails
+            out = dict(out, passed=False)
+        return out
+
+    def solve_nlp(*args, shifts=None, **kw):
+        if shifts is not None:
+            calls["shifted solves"] += 1
+            raise ComputationError("IPOPT found no schedule that meets every limit (test)")
+        return real_solve(*args, shifts=shifts, **kw)
+
+    monkeypatch.setattr(solve, "verify", verify)
+    monkeypatch.setattr(solve, "solve_nlp", solve_nlp)
+    res = solve.optimise(problem, elements=16, options=opt)
+    assert calls == {"fine checks": 1, "shifted solves": 1}
+    assert [r.elements for r in res.rounds] == [8, 16]
+    assert res.verification["passed"]
+    assert any("moved to 16 elements" in n for n in res.notes)

@@ -603,6 +603,15 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
             solved = solve_nlp(problem, nlp_c, mesh, sched, runs, opt, warm=warm or r > 0,
                                stage=stage, progress=progress, rows=rows, shifts=shifts)
         except ComputationError as exc:
+            if shifts is not None and nlp_c is not target and r < opt.max_rounds - 1:
+                # the coarse mesh cannot keep the margins the problem's mesh needs: the
+                # next round solves on the problem's mesh, from the schedule this one
+                # started from and its forward runs there
+                notes.append(f"{stage}: the shifted limits cannot be met on {n_nlp} "
+                             f"elements ({exc}); the NLP moved to {n_target} elements")
+                log(f"  {notes[-1]}")
+                n_nlp, nlp_c, shifts, runs = n_target, target, None, results
+                continue
             if best is None:
                 raise
             # a verified optimum stands; the round that tried to improve on it failed

@@ -116,7 +116,10 @@ class SolverOptions(Strict):
 
     * mesh: collocation intervals of about ``interval_s`` between consecutive breakpoints
       (no interval straddles one), Radau points of ``degree``, and the path limits also at
-      ``limit_points`` extra points inside each interval; breakpoints of a warm start
+      ``limit_points`` extra points inside each interval (the default 1.5 s with 3 points
+      and 1 extra point resolves the 1 km problem's optimum as 1 s does, with a third fewer
+      variables and fewer IPOPT iterations; 2 s loses it to a higher local optimum, and a
+      forward check that fails refines the phases in time); breakpoints of a warm start
       within ``tie_s`` of each other share one phase boundary (one decision variable:
       drives started alike stay alike in that solve, without zero-length phases); with
       ``split_ties`` a verified optimum whose tied breakpoints pull apart is re-solved
@@ -126,7 +129,8 @@ class SolverOptions(Strict):
       is finer. When the forward check on the problem's mesh fails where the check on
       the NLP's mesh passes, the loop first re-solves on the coarse mesh with each limit
       shifted by the margin the problem's mesh loses against it at the optimum (up to
-      ``element_shift_rounds`` times), then moves the NLP to the problem's mesh;
+      ``element_shift_rounds`` times), then moves the NLP to the problem's mesh (at once
+      when the coarse mesh cannot meet the shifted limits);
     * the loop: at most ``max_rounds`` solves, each followed by a forward simulation;
       with several loading cases and ``case_continuation``, first the first case alone,
       then every case from its optimum (on the 1 km problem, full and empty belt: 329
@@ -148,7 +152,7 @@ class SolverOptions(Strict):
       drives' distances by ``displacement_tolerance``.
     """
 
-    interval_s: Annotated[float, Field(gt=0.01, le=10.0)] = 1.0
+    interval_s: Annotated[float, Field(gt=0.01, le=10.0)] = 1.5
     degree: Annotated[int, Field(ge=1, le=9)] = 3
     limit_points: Annotated[int, Field(ge=0, le=10)] = 1
     tie_s: Annotated[float, Field(ge=0, le=1.0)] = 1e-3
