@@ -47,6 +47,7 @@ from seqopt.export.st import tables_crc32
 from seqopt.export.tables import profile_speed
 from seqopt.io import cannot_write, check_out_file, write_file
 from seqopt.limits import Violation, check_limits
+from seqopt.model.control import model_with_shares
 from seqopt.optimise.output import metrics_document, write_outputs
 from seqopt.optimise.solve import OptimisationResult
 from seqopt.optimise.solve import optimise as _optimise
@@ -969,6 +970,7 @@ def simulate_schedule(model, schedule="concurrent", loading: str = "full",
     model = load_model(model)
     sched = _schedule_for(model, schedule, elements)
     check_event_time(sched, event, at_s)
+    model = model_with_shares(model, sched.shares)  # the drives set as the schedule chose
     return Simulation(_simulate(model, sched, loading, event, at_s, elements, settle_s))
 
 
@@ -1072,7 +1074,9 @@ class StrategyComparison(_Plots, _Document):
 def _schedule_dict(problem: LoadedProblem, schedules) -> dict[str, Schedule]:
     out = {}
     for label, s in schedules.items():
-        out[str(label)] = load_schedule(s, problem.model).schedule.check_start(str(s))
+        from seqopt.report.compare import check_kind
+
+        out[str(label)] = check_kind(problem, load_schedule(s, problem.model).schedule, str(s))
     return out
 
 
@@ -1301,7 +1305,9 @@ def optimise_schedule(problem, elements: int | None = None, *, objective=None, s
                       log=None) -> Optimisation:
     """Optimise the drives' start schedule: the breakpoints of every drive (Fig. 6.21)
     by direct collocation of the FEM model and IPOPT, each optimum checked by forward
-    simulation and refined until the check passes (:mod:`seqopt.optimise.solve`).
+    simulation and refined until the check passes (:mod:`seqopt.optimise.solve`). A stop
+    problem (``problem.kind`` stop, ``LoadedProblem.for_stop()``) gets its stop schedule
+    the same way, from the steady running state.
 
     Parameters
     ----------
@@ -1341,7 +1347,9 @@ def optimise_schedule(problem, elements: int | None = None, *, objective=None, s
     loaded = load_problem(problem)
     if objective is not None:
         update = {"objective": objective_weights(objective)}
+        kind = loaded.kind
         loaded = LoadedProblem(loaded.problem.model_copy(update=update), loaded.model, loaded.source)
+        loaded = loaded.for_stop() if kind == "stop" else loaded
     options = solver_options(loaded, solver)
     if scenarios is not None:
         scenarios = {str(label): (load_model(m), list(cases))

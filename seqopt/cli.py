@@ -312,6 +312,8 @@ def _cmd_compare(args) -> int:
     if args.strategies is not None:
         names = [n.strip() for n in args.strategies.split(",") if n.strip()]
     problem = api.load_problem(args.problem)
+    if args.stop_problem:  # the problem's [stop], where it has a [start] too
+        problem = problem.for_stop()
     _check_memory(args, problem.model, args.elements or problem.problem.elements, "compare")
     comp = api.compare(problem, names, args.schedule, args.elements,
                        _parse_delays(args.delays, problem.model), progress=not args.quiet)
@@ -370,6 +372,8 @@ def _cmd_optimise(args) -> int:
 
     check_out_dir(args.out)  # before any computation
     problem = api.load_problem(args.problem)
+    if args.stop_problem:  # the problem's [stop], where it has a [start] too
+        problem = problem.for_stop()
     weights = _parse_objective(args.objective)
     objective = api.objective_weights(weights, "--objective") if weights is not None else None
     options = api.solver_options(problem, _parse_solver_options(args.solver), "--solver")
@@ -395,6 +399,9 @@ def _cmd_optimise(args) -> int:
         for d in res.schedule.drives:
             print(f"  {d.name}: T0 {d.T0_s:.3f}  T1 {d.T1_s:.3f}  T2 {d.T2_s:.3f}  "
                   f"Tf {d.Tf_s:.3f}  Ts {d.Ts_s:.3f} s")
+        for name, chosen in (res.result.schedule.shares or {}).items():
+            print(f"  {name}: share chosen, " + ", ".join(
+                f"{k} {v:.4g}" for k, v in chosen.model_dump(exclude_none=True).items()))
         print(f"wrote {args.out}/schedule.json, metrics.json, report.md and figures")
     if not res.verified:
         raise ComputationError(f"{res.failure_message()}; outputs written to {args.out} for "
@@ -540,7 +547,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("problem", help="problem file or name in problems/")
     s.add_argument("--strategies", default=None,
                    help="comma-separated strategies (default all: concurrent, sequenced-accel, "
-                        "sequenced-breakaway; '' for none)")
+                        "sequenced-breakaway; of a stop problem concurrent-stop, "
+                        "sequenced-stop; '' for none)")
     s.add_argument("--schedule", action="extend", nargs="+", default=[], metavar="FILE",
                    help="schedule JSON files to compare as well (seqopt schedule --json)")
     s.add_argument("--delays", help="wave delays D1->D2, D2->D3, ..., s (default: measured on "
@@ -548,6 +556,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--elements", type=int, default=None, help="override the mesh")
     s.add_argument("--out", required=True, help="output folder")
     s.add_argument("--quiet", action="store_true", help="no progress display, no printing")
+    s.add_argument("--stop", dest="stop_problem", action="store_true",
+                   help="compare the problem's [stop] where it has a [start] too (a problem "
+                        "with only a [stop] compares stops anyway)")
     s.set_defaults(func=_cmd_compare)
 
     s = sub.add_parser("optimise", help="optimise the drives' start schedule (direct "
@@ -556,13 +567,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="problem file or name in problems/ (default robinson2016_pouch_1km)")
     s.add_argument("--objective", default=None,
                    help="objective weights, e.g. peak_tension=1,reversal=10 (terms: "
-                        "peak_tension, peak_traction, oscillation, reversal, start_time)")
+                        "peak_tension, peak_traction, oscillation, reversal, start_time, "
+                        "stop_time)")
     s.add_argument("--elements", type=int, default=None, help="override the mesh")
     s.add_argument("--solver", action="append", default=[], metavar="KEY=VALUE",
                    help="a solver option over the problem's [solver] table, e.g. "
                         "interval_s=0.5 (repeatable; see the problem file reference)")
     s.add_argument("--out", default="out/optimise", help="output folder (default out/optimise)")
     s.add_argument("--quiet", action="store_true")
+    s.add_argument("--stop", dest="stop_problem", action="store_true",
+                   help="optimise the problem's [stop] where it has a [start] too (a problem "
+                        "with only a [stop] optimises its stop anyway)")
     s.set_defaults(func=_cmd_optimise)
 
     from seqopt.sweep.cli import add_parser as add_sweep_parser

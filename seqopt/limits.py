@@ -23,6 +23,15 @@ Limits (problem file, ``[limits]``):
 * ``traction_reversal``: no drive's traction below ``min_traction_fraction`` of its
   running traction (the statics' steady traction, :func:`running_traction_N`).
 
+A stop (``[stop]``, :mod:`seqopt.schema.stop`) has these and its own:
+
+* ``overrun``: no belt node faster than the stop's running speed plus
+  ``stop.overrun_allowance_m_s`` (gravity on a decline can drive the belt past it while
+  the drives slow down);
+* ``min_tension`` at least ``stop.min_tension_N`` (default the start's), never below zero;
+* ``brake_holding``: at standstill (from the stop's end Ts on, ``window`` ``standstill``)
+  each drive with a brake holds the belt with a traction within its ``brake_force_N``.
+
 Limits on each drive's profile rather than on the belt's signals (:func:`profile_violations`):
 
 * ``max_acceleration``: the profile's peak acceleration (ramp and S-curve) at most
@@ -54,11 +63,13 @@ from seqopt.statics import steady_tensions
 class Signals:
     """What the limits and the objective are written on, over a set of instants (columns):
     ``tension_N`` (elements x instants), ``traction_N`` (drives x instants),
-    ``takeup_travel_m`` (1 x instants). numpy arrays or CasADi expressions."""
+    ``takeup_travel_m`` (1 x instants), ``speed_m_s`` (nodes x instants, the belt's
+    speed; None where no limit needs it). numpy arrays or CasADi expressions."""
 
     tension_N: object
     traction_N: object
     takeup_travel_m: object
+    speed_m_s: object = None
 
 
 @dataclass(frozen=True)
@@ -68,7 +79,9 @@ class PathLimit:
     ``value`` and ``bound`` map :class:`Signals` to rows x instants (a bound may be a
     constant column, broadcast over the instants); ``sense`` is ``"upper"`` (value <=
     bound) or ``"lower"`` (value >= bound). ``size`` is each row's natural size (N or m):
-    the forward check forgives a fraction of it, and the NLP scales the row by it."""
+    the forward check forgives a fraction of it, and the NLP scales the row by it.
+    ``window``: the instants the rows hold at, ``all`` or ``standstill`` (from the end Ts
+    of a stop on)."""
 
     name: str
     unit: str
@@ -78,6 +91,7 @@ class PathLimit:
     value: Callable
     bound: Callable
     imposed: bool = True   # False: implied by a tighter row, checked but not in the NLP
+    window: str = "all"
 
     def margin(self, sig: Signals):
         """Rows x instants, >= 0 where the limit holds (in the limit's unit)."""
@@ -106,11 +120,17 @@ class Violation:
 
 def min_tension_on_mesh_N(problem: LoadedProblem, mesh) -> np.ndarray:
     """Least allowed tension per element: the problem's, or the model's sag limit (the
-    tension that keeps the sag between idlers within its fraction, eq 4.1), N."""
+    tension that keeps the sag between idlers within its fraction, eq 4.1), N. A stop's
+    is its ``stop.min_tension_N`` where given, and never below zero (no slack)."""
+    stop = problem.kind == "stop"
+    if stop and problem.problem.stop.min_tension_N is not None:
+        return np.full(mesh.n_elements, problem.problem.stop.min_tension_N)
     if problem.problem.limits.min_tension_N is not None:
-        return np.full(mesh.n_elements, problem.problem.limits.min_tension_N)
-    return sag_limited_tension_N(mesh.weight_N_per_m, mesh.idler_spacing_m,
-                                 mesh.model.sag_limit_fraction)
+        floor = np.full(mesh.n_elements, problem.problem.limits.min_tension_N)
+    else:
+        floor = sag_limited_tension_N(mesh.weight_N_per_m, mesh.idler_spacing_m,
+                                      mesh.model.sag_limit_fraction)
+    return np.maximum(floor, 0.0) if stop else floor
 
 
 def running_traction_N(mesh) -> np.ndarray:
@@ -192,13 +212,47 @@ def path_limits(problem: LoadedProblem, mesh) -> list[PathLimit]:
         out.append(PathLimit("traction_reversal", "N", "lower", tuple(mesh.drive_names),
                              np.maximum(np.abs(running), 1.0),
                              lambda s: s.traction_N, lambda s: _column(floor)))
+    if problem.kind == "stop":
+        out += stop_limits(problem, mesh)
     return out
+
+
+def stop_limits(problem: LoadedProblem, mesh) -> list[PathLimit]:
+    """A stop's own limits (see the module docstring): overrun, and each braked drive's
+    holding traction at standstill within its brake's force."""
+    v = problem.speed_m_s
+    top = v + problem.problem.stop.overrun_allowance_m_s
+    n = mesh.n_elements
+    nodes = tuple(f"node {i} ({mesh.position_m[i]:.0f} m)" for i in range(n))
+    out = [PathLimit("overrun", "m/s", "upper", nodes, np.full(n, v),
+                     lambda s: s.speed_m_s, lambda s: _column(np.full(n, top)))]
+    for k, name in enumerate(mesh.drive_names):
+        brake = mesh.drive(name).brake_force_N
+        if brake <= 0:
+            continue
+        row = (lambda kk: (lambda s: _rows(s.traction_N, [kk])))(k)
+        neg = (lambda kk: (lambda s: -_rows(s.traction_N, [kk])))(k)
+        bound = (lambda c: (lambda s: _column([c])))(brake)
+        out += [PathLimit("brake_holding", "N", "upper", (f"{name} (driving)",),
+                          np.array([brake]), row, bound, window="standstill"),
+                PathLimit("brake_holding", "N", "upper", (f"{name} (braking)",),
+                          np.array([brake]), neg, bound, window="standstill")]
+    return out
+
+
+def window_columns(pl: PathLimit, t_s: np.ndarray, end_s: float) -> np.ndarray:
+    """The instants (a boolean mask of ``t_s``) where ``pl``'s rows hold, for a motion
+    that ends at ``end_s``."""
+    if pl.window == "standstill":
+        return np.asarray(t_s) >= end_s - 1e-9
+    return np.ones(len(t_s), bool)
 
 
 def signals_of_run(result) -> Signals:
     """The signals of a simulated run (instants as columns)."""
     return Signals(tension_N=result.element_tension_N.T, traction_N=result.drive_traction_N.T,
-                   takeup_travel_m=result.takeup_travel_m[None, :])
+                   takeup_travel_m=result.takeup_travel_m[None, :],
+                   speed_m_s=result.node_speed_m_s.T)
 
 
 def check_limits(problem: LoadedProblem, result, tolerance: float = 0.0) -> list[Violation]:
@@ -211,6 +265,8 @@ def check_limits(problem: LoadedProblem, result, tolerance: float = 0.0) -> list
     excess_of: dict[tuple[str, str], float] = {}
     for pl in path_limits(problem, result.mesh):
         margin = np.asarray(pl.margin(sig), float) / pl.size[:, None]
+        margin = np.broadcast_to(margin, (margin.shape[0], len(t))).copy()
+        margin[:, ~window_columns(pl, t, result.start_end_s)] = np.inf
         r, i = np.unravel_index(np.argmin(margin), margin.shape)
         if margin[r, i] >= -tolerance:
             continue

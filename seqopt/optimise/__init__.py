@@ -1,4 +1,5 @@
-"""The optimiser: start schedules by direct collocation of the FEM model and IPOPT.
+"""The optimiser: start schedules (and a stop problem's stop schedules, from steady
+running) by direct collocation of the FEM model and IPOPT.
 
 * :mod:`seqopt.optimise.objective`: the objective terms, declared once;
 * :mod:`seqopt.optimise.transcription`: the NLP on a mesh that follows the breakpoints;

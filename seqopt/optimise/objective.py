@@ -14,7 +14,12 @@ Terms (problem file, ``[objective]``; weights combine):
   values in the settle window after Ts, over the reference tension squared;
 * ``reversal``: mean squared traction below zero, over the reference tension squared;
 * ``start_time``: the latest Tf over Ts when the duration is free
-  (``decision.min_duration_s``), else the latest T0 over Ts.
+  (``decision.min_duration_s``), else the latest T0 over Ts;
+* ``stop_time`` (a stop): the latest standstill after the stop command over the stop's Ts.
+
+A stop's terms are the same on its own run from the stop command: its peaks include the
+running state it begins in, and its settle window after Ts measures the tensions'
+deviation from those at rest, where a stopped belt settles (:func:`settle_tension_N`).
 """
 
 from __future__ import annotations
@@ -48,6 +53,20 @@ class ObjectiveTerm:
     signal: Callable
 
 
+def settle_tension_N(problem, mesh) -> np.ndarray:
+    """The element tensions the ``oscillation`` term measures deviations from after Ts, N:
+    in steady running after a start (the statics); at rest after a stop (equal
+    displacement leaves every section its length at rest, and at standstill the drag is
+    gone, so the belt settles to its state at rest, :func:`seqopt.model.rest.rest_tensions_N`)."""
+    if problem.kind == "stop":
+        from seqopt.model.rest import rest_tensions_N
+
+        return rest_tensions_N(mesh)
+    from seqopt.statics import steady_tensions
+
+    return steady_tensions(mesh).element_tension_N
+
+
 def objective_terms(problem, running_tension_N: dict[str, np.ndarray] | None = None
                     ) -> list[ObjectiveTerm]:
     """The problem's weighted terms (only those with a positive weight).
@@ -57,7 +76,7 @@ def objective_terms(problem, running_tension_N: dict[str, np.ndarray] | None = N
     takes the loading case as a second argument."""
     w = problem.problem.objective
     Tr = reference_tension_N(problem)
-    Ts = problem.problem.start.duration_s
+    Ts = problem.motion.duration_s
     duration_free = problem.problem.decision.min_duration_s is not None
     terms = []
     if w.peak_tension > 0:
@@ -77,19 +96,21 @@ def objective_terms(problem, running_tension_N: dict[str, np.ndarray] | None = N
     if w.reversal > 0:
         terms.append(ObjectiveTerm("reversal", w.reversal, "mean_square", "all",
                                    lambda s, case=None: m.fmin(s.traction_N, 0.0) / Tr))
-    if w.start_time > 0:
+    if w.start_time > 0 and problem.kind == "start":
         column = 3 if duration_free else 0
         terms.append(ObjectiveTerm("start_time", w.start_time, "breakpoints", "all",
                                    lambda T, case=None: T[column] / Ts))
+    if w.stop_time > 0 and problem.kind == "stop":
+        # a stop's breakpoint rows are its instants from the stop command: S3 is standstill
+        terms.append(ObjectiveTerm("stop_time", w.stop_time, "breakpoints", "all",
+                                   lambda T, case=None: T[3] / Ts))
     return terms
 
 
 def objective_of_runs(problem, runs, breakpoints_s) -> float:
     """The objective evaluated on forward runs (one per loading case) of a schedule whose
     breakpoint rows are ``breakpoints_s`` (drives x [T0, T1, T2, Tf])."""
-    from seqopt.statics import steady_tensions
-
-    running = {r.mesh.loading: steady_tensions(r.mesh).element_tension_N for r in runs}
+    running = {r.mesh.loading: settle_tension_N(problem, r.mesh) for r in runs}
     total = 0.0
     for term in objective_terms(problem, running):
         if term.kind == "breakpoints":
@@ -102,7 +123,7 @@ def objective_of_runs(problem, runs, breakpoints_s) -> float:
             if term.window == "settle":
                 keep = r.t_s > r.schedule.duration_s
                 sig = Signals(sig.tension_N[:, keep], sig.traction_N[:, keep],
-                              sig.takeup_travel_m[:, keep])
+                              sig.takeup_travel_m[:, keep], sig.speed_m_s[:, keep])
             values.append(np.asarray(term.signal(sig, r.mesh.loading), float))
         if term.kind == "peak":
             total += term.weight * max(float(v.max(initial=-np.inf)) for v in values)

@@ -25,9 +25,11 @@ def metrics_document(problem: LoadedProblem, res: OptimisationResult) -> dict:
 
 def summary_markdown(problem: LoadedProblem, res: OptimisationResult) -> str:
     v = res.verification
-    lines = [f"# Optimised start: {problem.model.meta.name}", "",
+    lines = [f"# Optimised {problem.kind}: {problem.model.meta.name}", "",
              f"Problem `{problem.source}`, loading {', '.join(problem.problem.loading)}, "
-             f"{v['elements']} elements, start {problem.problem.start.duration_s:g} s.", "",
+             f"{v['elements']} elements, {problem.kind} {problem.motion.duration_s:g} s"
+             + (" from the steady running state." if problem.kind == "stop" else ".") + "",
+             "",
              "## Solver", "",
              "| round | elements | phases | intervals | status | iterations | build s | "
              "solve s | objective | forward check | then refined |",
@@ -70,13 +72,13 @@ def write_outputs(problem: LoadedProblem, res: OptimisationResult, out_dir, *, e
     try:
         schedules, delays, source, notes = strategy_schedules(problem, elements=elements)
     except InputError as exc:  # drives too close for the wave delays on this mesh
-        schedules, delays, source, notes = strategy_schedules(problem, ["concurrent"],
-                                                              elements=elements)
+        schedules, delays, source, notes = strategy_schedules(
+            problem, [problem.reference_schedule().strategy], elements=elements)
         notes = [*notes, f"the sequenced strategies are left out: {exc.reason}"]
     schedules = {**schedules, "optimised": res.schedule}
     comp = run_comparison(problem, schedules, elements=elements, progress=progress, delays=delays,
                           delays_source=source, notes=notes)
-    files = render_report(comp, title=f"Optimised start against the strategies: "
+    files = render_report(comp, title=f"Optimised {problem.kind} against the strategies: "
                                       f"{problem.model.meta.name}")
     report = summary_markdown(problem, res) + "\n" + files.pop("comparison.md").decode("utf-8")
     outputs = {"schedule.json": json_bytes(res.schedule.model_dump(mode="json",

@@ -22,6 +22,12 @@ One loop (:func:`optimise`):
    offsets' multipliers, :func:`_regrouped`) is re-solved with them split. The loop
    returns the best verified optimum of its rounds.
 
+A stop problem (``problem.kind`` stop) runs the same loop on its stop: its warm start is
+the better of the concurrent and the sequenced stop
+(:func:`seqopt.strategies.sequenced_stop_schedule`),
+its NLP the start's in the stop's own time from the steady running state, and its forward
+runs stops from that state.
+
 A solve that does not converge raises :class:`~seqopt.errors.ComputationError` naming
 IPOPT's status and the constraint group it violates most; a loop that ends with a
 failing forward check returns its last optimum with ``verification["passed"]`` false,
@@ -43,6 +49,7 @@ from seqopt.optimise.transcription import (PhaseMesh, StartNLP, breakpoint_rows,
                                            point_layout, radau_matrices)
 from seqopt.schema.problem import LoadedProblem, SolverOptions
 from seqopt.schema.schedule import Schedule
+from seqopt.model.control import model_with_shares
 from seqopt.simulate import SimulationResult, compile_model, simulate
 
 IPOPT_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -114,9 +121,9 @@ def ipopt_options(opt: SolverOptions, objective_scale: float, warm: bool) -> dic
 def best_strategy(problem: LoadedProblem, compiled: dict, settle_s: float, log):
     """Simulate the strategies on the compiled cases; return (name, schedule, runs) of the
     best: fewest broken limits, then the lowest objective."""
-    from seqopt.strategies import make_schedule, wave_delays
+    from seqopt.strategies import make_schedule, sequenced_stop_schedule, wave_delays
 
-    scheds = {"concurrent": problem.reference_schedule()}
+    scheds = {problem.reference_schedule().strategy: problem.reference_schedule()}
     delays = None
     if len(problem.model.drives) > 1:
         first = problem.problem.loading[0]
@@ -125,7 +132,13 @@ def best_strategy(problem: LoadedProblem, compiled: dict, settle_s: float, log):
                                                            compiled[first].mesh.n_elements)]
         except SeqoptError as exc:  # a mesh too coarse to time the fronts
             log(f"  sequenced starts: no delays on this mesh ({exc})")
-    if delays is not None:
+    if delays is not None and problem.kind == "stop":
+        try:
+            scheds["sequenced-stop"] = sequenced_stop_schedule(problem.reference_schedule(),
+                                                               delays)
+        except InputError as exc:
+            log(f"  sequenced-stop: not usable as a warm start ({exc})")
+    elif delays is not None:
         for name in ("sequenced-accel", "sequenced-breakaway"):
             try:
                 scheds[name] = make_schedule(problem.model, name, delays,
@@ -133,12 +146,12 @@ def best_strategy(problem: LoadedProblem, compiled: dict, settle_s: float, log):
             except InputError as exc:  # a sequence that cannot close is no warm start
                 log(f"  {name}: not usable as a warm start ({exc})")
     ranked = []
-    shape = problem.problem.start.shape
+    shape = problem.motion.shape
     for name, sched in scheds.items():
         sched = sched.model_copy(update={"drives": [d.model_copy(update={"shape": shape})
                                                     for d in sched.drives]})
-        runs = [simulate(problem.model, sched, case, compiled=c, settle_s=settle_s)
-                for case, c in compiled.items()]
+        runs = [simulate(problem.model, sched, case, event=sched.kind, compiled=c,
+                         settle_s=settle_s) for case, c in compiled.items()]
         broken = sum(len(check_limits(problem, r)) for r in runs)
         value = objective_of_runs(problem, runs, breakpoint_rows(sched))
         ranked.append((broken, value, name, sched, runs))
@@ -389,16 +402,46 @@ def check_feasible_at_rest(problem: LoadedProblem) -> None:
     from seqopt.model.rest import rest_tensions_N
 
     lim = problem.problem.limits
+    floor, field = lim.min_tension_N, "limits.min_tension_N"
+    if problem.kind == "stop" and problem.problem.stop.min_tension_N is not None:
+        # a stopped belt settles to its state at rest
+        floor, field = problem.problem.stop.min_tension_N, "stop.min_tension_N"
     for case in problem.problem.loading:
         rest = rest_tensions_N(build_mesh(problem.model, case, problem.problem.elements))
-        if lim.min_tension_N is not None and rest.min() < lim.min_tension_N:
-            raise InputError(problem.source, "limits.min_tension_N",
-                             f"{lim.min_tension_N:.0f} N is above the belt's tension at rest "
+        if floor is not None and rest.min() < floor:
+            raise InputError(problem.source, field,
+                             f"{floor:.0f} N is above the belt's tension at rest "
                              f"({rest.min():.0f} N, loading '{case}'): no schedule can meet it")
         if rest.max() > problem.max_tension_N:
             raise InputError(problem.source, "limits.max_tension_N",
                              f"{problem.max_tension_N:.0f} N is below the belt's tension at rest "
                              f"({rest.max():.0f} N, loading '{case}'): no schedule can meet it")
+
+
+def check_feasible_in_running(problem: LoadedProblem, compiled: dict, tolerance: float) -> None:
+    """A stop begins in steady running: a limit the belt breaks there (by more than
+    ``tolerance`` of its size) makes the stop problem infeasible; say which, where and by
+    how much, before any solve."""
+    from seqopt.limits import Signals
+    from seqopt.simulate import running_state
+
+    v = problem.speed_m_s
+    for case, c in compiled.items():
+        y = running_state(c, v)
+        K = c.dyn.n_drives
+        tension, traction, xc = (np.asarray(a, float) for a in
+                                 c.out_held(y, np.full(K, v), np.zeros(K)))
+        sig = Signals(tension, traction, xc, y[c.dyn.slices()["v"]][:, None])
+        for pl in path_limits(problem, c.mesh):
+            if pl.window != "all":
+                continue
+            margin = np.asarray(pl.margin(sig), float).ravel() / pl.size
+            r = int(np.argmin(margin))
+            if margin[r] < -tolerance:
+                raise InputError(problem.source, "stop",
+                                 f"in steady running at {v:g} m/s (loading '{case}') the belt "
+                                 f"breaks {pl.name} at {pl.where[r]} by {-margin[r]:.3g} of "
+                                 f"its size before the stop begins: no stop can meet it")
 
 
 def _regrouped(nlp: StartNLP, w: np.ndarray, lam_g: np.ndarray, lam_p: np.ndarray,
@@ -505,7 +548,7 @@ def _best_shape(problem, elements, opt, progress, log, t_start, scenarios=None
     for shape in problem.problem.decision.shapes:
         one = copy(problem)
         one.problem = problem.problem.model_copy(update={
-            "start": problem.problem.start.model_copy(update={"shape": shape}),
+            problem.kind: problem.motion.model_copy(update={"shape": shape}),
             "decision": problem.problem.decision.model_copy(update={"shapes": None})})
         log(f"S-curve shape {shape}")
         results.append((shape, optimise(one, elements, options=opt, progress=progress,
@@ -543,36 +586,57 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
     if pb.decision.shapes:
         return _best_shape(problem, elements, opt, progress, log, t_start, scenarios)
     settle = pb.decision.settle_s
-    shape = pb.start.shape
+    shape = problem.motion.shape
     shapes = (shape,) * len(problem.model.drives)
 
-    def compiled_for(n):
-        out = {case: compile_model(problem.model, case, n, shapes=shapes) for case in pb.loading}
+    def compiled_for(n, shares=None):
+        # with chosen shares (a schedule's), the models with the drives set as it chose
+        base = model_with_shares(problem.model, shares)
+        out = {case: compile_model(base, case, n, shapes=shapes) for case in pb.loading}
         for label, (model, cases) in (scenarios or {}).items():
             for case in cases:
-                c = compile_model(model, case, n, shapes=shapes)
+                c = compile_model(model_with_shares(model, shares), case, n, shapes=shapes)
                 c.mesh = replace(c.mesh, loading=f"{case} @ {label}")  # the case's name
                 out[c.mesh.loading] = c
         return out
 
     target = compiled_for(elements or pb.elements)
+    if problem.kind == "stop":
+        check_feasible_in_running(problem, target, opt.limit_tolerance)
     n_target = next(iter(target.values())).mesh.n_elements
     n_nlp = min(opt.coarse_elements, n_target)
     nlp_c = compiled_for(n_nlp) if n_nlp < n_target else target
     forward_runs = 0
 
+    set_as = {}
+
+    def at_shares(compiled, sched):
+        """``compiled`` with the drives set as ``sched`` chose (its ``shares``), rebuilt
+        once per mesh and choice: the forward check runs them, and the next NLP starts
+        from them."""
+        if not sched.shares:
+            return compiled
+        n = next(iter(compiled.values())).mesh.n_elements
+        key = (n, tuple(sorted((k, v.model_dump_json()) for k, v in sched.shares.items())),
+               tuple(compiled))
+        if key not in set_as:
+            every = compiled_for(n, sched.shares)
+            set_as[key] = {case: every[case] for case in compiled}
+        return set_as[key]
+
     def run_all(sched, compiled):
         nonlocal forward_runs
         forward_runs += len(compiled)
-        return [simulate(problem.model, sched, case, compiled=c, settle_s=settle)
-                for case, c in compiled.items()]
+        compiled = at_shares(compiled, sched)
+        return [simulate(problem.model, sched, case, event=sched.kind, compiled=c,
+                         settle_s=settle) for case, c in compiled.items()]
 
     log(f"warm start from the strategies ({n_nlp} elements)")
     warm_name, sched, runs = best_strategy(problem, nlp_c, settle, log)
     forward_runs += 3 * len(nlp_c)
     T = breakpoint_rows(sched)
-    mesh = PhaseMesh.from_breakpoints(T, pb.start.duration_s, pb.start.duration_s + settle,
-                                      opt.interval_s, tie_s=opt.tie_s)
+    Ts = problem.motion.duration_s
+    mesh = PhaseMesh.from_breakpoints(T, Ts, Ts + settle, opt.interval_s, tie_s=opt.tie_s)
     rounds: list[Round] = []
     notes: list[str] = []
     extra_rows = None
@@ -600,7 +664,8 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
         stage = f"round {r + 1} ({n_nlp} elements)"
         rows = peak_rows(problem, mesh, sched, runs, opt, also=extra_rows)
         try:
-            solved = solve_nlp(problem, nlp_c, mesh, sched, runs, opt, warm=warm or r > 0,
+            solved = solve_nlp(problem, at_shares(nlp_c, sched), mesh, sched, runs, opt,
+                               warm=warm or r > 0,
                                stage=stage, progress=progress, rows=rows, shifts=shifts)
         except ComputationError as exc:
             if shifts is not None and nlp_c is not target and r < opt.max_rounds - 1:

@@ -31,6 +31,18 @@ rows use its own interval's copy; so no decision is a dense column of the constr
 Jacobian or a dense row of the Hessian, and the KKT matrix keeps the banded structure in
 time of collocation.
 
+A stop (``problem.kind`` stop, ``[stop]``) is the same NLP in the stop's own time, from the
+stop command: its breakpoints are each drive's instants S0 <= S1 <= S2 <= S3 of slowing
+down, reaching the creep speed, leaving it and standing still (the stop schedule's
+T0..Tf mirrored, S = Ts - T reversed, :func:`breakpoint_rows`), the drives' motion is
+the start profile's at the mirrored time (:func:`drive_motion`), and each case begins in
+its steady running state (:func:`seqopt.simulate.running_state`) instead of at rest.
+
+A start problem's chosen load shares (``[[decision.shares]]``) are one decision each,
+within their bounds: each case's right-hand side and outputs take them as an input and
+its initial state is the rest under them (:mod:`seqopt.optimise.shares`). They enter the
+rows of every point, a dense column, which is small (a setting or two).
+
 Scaling: free displacements and speeds are collocated relative to a numeric frame (the
 drives' mean motion under the warm start at each point), in metres and m/s, because the
 forces come from millimetres between neighbours; element forces relative to the reference
@@ -80,8 +92,36 @@ def lagrange_basis(tau: np.ndarray, r: int) -> np.ndarray:
 
 
 def breakpoint_rows(schedule: Schedule) -> np.ndarray:
-    """Drives x [T0, T1, T2, Tf] of a schedule, s."""
-    return np.array([[getattr(d, b) for b in BREAKPOINTS] for d in schedule.drives], float)
+    """Drives x [T0, T1, T2, Tf] of a start schedule, s; of a stop schedule its
+    breakpoints in its own time from the stop command, in time order,
+    [Ts - Tf, Ts - T2, Ts - T1, Ts - T0] (:func:`mirrored`)."""
+    rows = np.array([[getattr(d, b) for b in BREAKPOINTS] for d in schedule.drives], float)
+    return mirrored(rows, schedule.duration_s) if schedule.kind == "stop" else rows
+
+
+def mirrored(rows, Ts: float):
+    """Breakpoint rows [a, b, c, d] (numbers, or lists of symbols) as [Ts - d, Ts - c,
+    Ts - b, Ts - a]: a stop's T0..Tf and its instants from the stop command, either way."""
+    if isinstance(rows, np.ndarray):
+        return Ts - rows[:, ::-1]
+    return [[Ts - r[3], Ts - r[2], Ts - r[1], Ts - r[0]] for r in rows]
+
+
+def drive_motion(segment: str, t, S, Ts: float, creep_speed_m_s: float, speed_m_s: float,
+                 shape: str, stop: bool = False):
+    """Position (m), speed (m/s) and acceleration (m/s^2) of a drive at times ``t`` in one
+    segment of its profile with breakpoints ``S`` (:func:`profiles.segment_motion`).
+
+    A start's are the profile's. A stop's ``S`` are its instants from the stop command
+    and ``segment`` the start's segment at the mirrored time Ts - t: the speed is the
+    start profile's there, the acceleration its negative, and the position (from the
+    stop command) the start's distance by Ts (eq 6.26) less its position at Ts - t."""
+    if not stop:
+        return profiles.segment_motion(segment, t, *S, creep_speed_m_s, speed_m_s, shape)
+    T = mirrored([S], Ts)[0]
+    x, v, a = profiles.segment_motion(segment, Ts - t, *T, creep_speed_m_s, speed_m_s, shape)
+    D = profiles.start_distance_m(*T, Ts, creep_speed_m_s, speed_m_s)
+    return D - x, v, -a
 
 
 @dataclass
@@ -109,12 +149,13 @@ class PhaseMesh:
         """The group (boundary) index of each breakpoint."""
         return {kj: g for g, members in enumerate(self.groups) for kj in members}
 
-    def segments(self, n_drives: int) -> list[list[str]]:
-        """Per phase, the profile segment each drive is on."""
+    def segments(self, n_drives: int, stop: bool = False) -> list[list[str]]:
+        """Per phase, the profile segment each drive is on (of a stop, the start's segment
+        at the mirrored time: after c of its breakpoints, the start's after 4 - c)."""
         out = []
         passed = [0] * n_drives
         for p in range(self.n_phases):
-            out.append([profiles.PROFILE_SEGMENTS[c] for c in passed])
+            out.append([profiles.PROFILE_SEGMENTS[4 - c if stop else c] for c in passed])
             if p < len(self.groups):
                 for k, _j in self.groups[p]:
                     passed[k] += 1
@@ -217,6 +258,7 @@ class CaseBlock:
     collocation_signals: Signals = None  # at the collocation points alone
     z_index: slice = None       # where Z sits in the NLP's variables
     residual: object = None     # MX, the collocation equations' residuals
+    y0: np.ndarray = None       # the state at t = 0: rest (a start) or running (a stop)
 
 
 class StartNLP:
@@ -224,7 +266,9 @@ class StartNLP:
 
     ``cases``: compiled models, one per loading case (same mesh); ``mesh``: the phases;
     ``reference``: the schedule whose motion is the relative states' frame and whose
-    mesh times are the points' initial times (the warm start).
+    mesh times are the points' initial times (the warm start). A stop problem
+    (``problem.kind``) begins each case in its steady running state
+    (:func:`seqopt.simulate.running_state`).
     """
 
     def __init__(self, problem, cases: list[CompiledModel], mesh: PhaseMesh,
@@ -247,15 +291,16 @@ class StartNLP:
         self.mesh = mesh
         self.degree = options.degree
         self.tau, self.C = radau_matrices(self.degree)
-        self.Ts = self.pb.start.duration_s
-        self.vc = self.pb.start.creep_speed_m_s
+        self.stop = problem.kind == "stop"
+        self.Ts = problem.motion.duration_s
+        self.vc = problem.motion.creep_speed_m_s
         self.v = problem.speed_m_s
         self.shape = reference.drives[0].shape
         self.Tr = reference_tension_N(problem)
         self.drive_names = cases[0].mesh.drive_names
         self.K = len(self.drive_names)
         self.reference = reference
-        self.segments = mesh.segments(self.K)
+        self.segments = mesh.segments(self.K, stop=self.stop)
         self._layout_points()
         self._w, self._w0, self._lbw, self._ubw, self._wname = [], [], [], [], []
         self._g, self._lbg, self._ubg = [], [], []
@@ -275,6 +320,7 @@ class StartNLP:
         self._breakpoint_constraints()
         self._copies: dict[str, str] = {}   # decision -> its interval copies
         self.TC = self._interval_copies("breakpoints", self.T_sym, g0)
+        self._share_decisions(cases, reference)
         self.cases = [self._case(c) for c in cases]
         for c in self.cases:
             self._dynamics(c)
@@ -403,8 +449,8 @@ class StartNLP:
                     continue
                 t = t_row[:, start:start + count]
                 Tp = [Tj[:, start:start + count] for Tj in T]
-                x, v, a = profiles.segment_motion(self.segments[p][k], t, *Tp,
-                                                  self.vc, self.v, self.shape)
+                x, v, a = drive_motion(self.segments[p][k], t, Tp, self.Ts, self.vc, self.v,
+                                       self.shape, self.stop)
                 px.append(x)
                 pv.append(v)
                 pa.append(a)
@@ -417,6 +463,14 @@ class StartNLP:
     def _frame(self, times: np.ndarray):
         """Mean position (m) and speed (m/s) of the drives under the reference schedule."""
         rows = breakpoint_rows(self.reference)
+        if self.stop:  # the start's motion at the mirrored time, from the stop command
+            Ts = self.Ts
+            x = sum(profiles.start_distance_m(*T, Ts, self.vc, self.v)
+                    - profiles.start_position_m(Ts - times, *T, self.vc, self.v, self.shape)
+                    for T in mirrored(rows, Ts)) / self.K
+            v = sum(profiles.start_speed_m_s(Ts - times, *T, self.vc, self.v, self.shape)
+                    for T in mirrored(rows, Ts)) / self.K
+            return x, v
         x = sum(profiles.start_position_m(times, *T, self.vc, self.v, self.shape)
                 for T in rows) / self.K
         v = sum(profiles.start_speed_m_s(times, *T, self.vc, self.v, self.shape)
@@ -431,14 +485,24 @@ class StartNLP:
         least the one before (a drive's own ramp and S-curve at least their minimum
         durations where its breakpoints are adjacent), the last <= Ts; a drive's own
         minimum durations as rows where other breakpoints lie between; T0 <= max_T0; with
-        no creep speed T1 = T2 = T0."""
+        no creep speed T1 = T2 = T0. A stop's, in its own time: its S-curve first, its ramp
+        last, S0 <= ``stop.max_delay_s``, with ``stop.min_duration_s`` S3 at least that,
+        and with no creep speed S1 = S2 = S3."""
         d = self.pb.decision
         Ts = self.Ts
         max_T0 = d.max_T0_s if d.max_T0_s is not None else 0.5 * Ts
+        min_duration = d.min_duration_s
         creep = self.vc > 0
         # the decision's minimum durations and what the acceleration and jerk limits need
-        own_min = {(0, 1): self.problem.shortest_ramp_s if creep else 0.0, (1, 2): 0.0,
-                   (2, 3): self.problem.shortest_s_curve_s(self.shape)}
+        ramp, curve = (self.problem.shortest_ramp_s if creep else 0.0,
+                       self.problem.shortest_s_curve_s(self.shape))
+        own_min = {(0, 1): ramp, (1, 2): 0.0, (2, 3): curve}
+        no_creep_pairs = ((0, 1), (1, 2))   # pairs (j, j + 1) tied without a creep speed
+        if self.stop:
+            own_min = {(0, 1): curve, (1, 2): 0.0, (2, 3): ramp}
+            no_creep_pairs = ((1, 2), (2, 3))
+            max_T0 = self.problem.motion.latest_delay_s
+            min_duration = self.problem.motion.min_duration_s
         groups = self.mesh.groups
         G = [self.T_sym[p] for p in range(len(groups))]
         own_pairs = [((k, j), (k, j + 1)) for k in range(self.K) for j in range(3)]
@@ -456,26 +520,26 @@ class StartNLP:
             if own:
                 spanned.update(own)
                 lo = max(own_min[(a[1], b[1])] for a, b in own)
-                fixed = any(not creep and b[1] < 3 for a, b in own)
+                fixed = any(not creep and (a[1], b[1]) in no_creep_pairs for a, b in own)
                 self.order_rows.append(None)
                 self._constrain("breakpoint order", gap, lo, 0.0 if fixed else np.inf)
             else:
                 self.order_rows.append(self._n_g)
                 self._constrain("phase order", gap, 0.0, np.inf)
         self._constrain("breakpoint order", G[-1], -np.inf, Ts)
-        lo_f = d.min_duration_s if d.min_duration_s is not None else -np.inf
+        lo_f = min_duration if min_duration is not None else -np.inf
         for k, T in enumerate(self.T):
             for j in range(3):
                 a, b = (k, j), (k, j + 1)
                 if (a, b) in spanned or gof[a] == gof[b]:
                     continue
                 lo = own_min[(j, j + 1)]
-                if not creep and j < 2:
+                if not creep and (j, j + 1) in no_creep_pairs:
                     self._constrain("breakpoint order", T[j + 1] - T[j], 0.0, 0.0)
                 elif lo > 0:  # a zero minimum is implied by the chain between them
                     self._constrain("breakpoint order", T[j + 1] - T[j], lo, np.inf)
             self._constrain("breakpoint order", T[0], -np.inf, max_T0)
-            if d.min_duration_s is not None:
+            if min_duration is not None:
                 self._constrain("breakpoint order", T[3], lo_f, np.inf)
         # equal displacement at Ts (eq 6.26): linear in the breakpoints; drives whose
         # breakpoints share all four boundaries move alike, one row per such class
@@ -483,8 +547,8 @@ class StartNLP:
         for k in range(self.K):
             classes.setdefault(tuple(gof[(k, j)] for j in range(4)), k)
         reps = list(classes.values())
-        dist = [profiles.start_distance_m(self.T[k][0], self.T[k][1], self.T[k][2],
-                                          self.T[k][3], Ts, self.vc, self.v) for k in reps]
+        rows = mirrored(self.T, Ts) if self.stop else self.T
+        dist = [profiles.start_distance_m(*rows[k], Ts, self.vc, self.v) for k in reps]
         for i in range(1, len(reps)):
             self._constrain("equal displacement", dist[i] - dist[0], 0.0, 0.0)
 
@@ -509,9 +573,15 @@ class StartNLP:
         scale[sl["F"]] = self.Tr
         scale[sl["xc"]] = max(1.0, 0.25 * (dyn.travel_max_m - dyn.travel_min_m))
         scale[sl["vc"]] = 0.5
+        if self.stop:
+            from seqopt.simulate import running_state
+
+            y0 = running_state(compiled, self.v)
+        else:
+            y0 = dyn.initial_state()
         return CaseBlock(compiled=compiled, free=free, held_x=held_x, held_v=held_v,
                          held_drives=held, scale=scale[free], rel_x=rel_x[free],
-                         rel_v=rel_v[free])
+                         rel_v=rel_v[free], y0=y0)
 
     def _offset(self, case: CaseBlock, t):
         """The free states' frame at times ``t`` (numbers or a symbolic row): the drives'
@@ -529,7 +599,7 @@ class StartNLP:
         displacement-held winch) at rest; assembled by a row permutation."""
         ca = self.ca
         dyn = case.compiled.dyn
-        y0 = dyn.initial_state()
+        y0 = case.y0
         blocks, order = [free_abs], list(case.free)
         if case.held_drives:
             blocks.append(ca.vertcat(*[xs[k] for k in case.held_drives],
@@ -542,11 +612,49 @@ class StartNLP:
         inverse = np.argsort(np.array(order))
         return ca.vertcat(*blocks)[list(inverse), :]
 
+    def _share_decisions(self, cases, reference: Schedule) -> None:
+        """The load-share settings the problem lets the optimiser choose (a start's
+        ``[[decision.shares]]``, :mod:`seqopt.optimise.shares`): one decision each, within
+        its bounds, from the reference schedule's recorded values or the model's."""
+        from seqopt.optimise import shares as sh
+
+        model = cases[0].mesh.model
+        self.shares = [] if self.stop else sh.share_decisions(self.problem, model)
+        self.S_sym = None
+        for c in cases:
+            sh.check_supported(self.shares, c.dyn, self.problem.source)
+        if self.shares:
+            self.S_sym = self._variable("shares", len(self.shares),
+                                        sh.start_values(self.shares, model, reference),
+                                        [d.lower for d in self.shares],
+                                        [d.upper for d in self.shares])
+
+    def _held_functions(self, case: CaseBlock):
+        """The case's right-hand side and outputs with the drives' references given
+        (``CompiledModel.ode_held``, ``out_held``) and the extra arguments they take: with
+        chosen shares, the same built with the shares as an input, and the shares."""
+        if not self.shares:
+            return case.compiled.ode_held, case.compiled.out_held, []
+        from seqopt.optimise.shares import share_functions
+
+        ode, out = share_functions(case.compiled.dyn, self.shares)
+        return ode, out, [self.S_sym]
+
+    def _initial_free(self, case: CaseBlock):
+        """The free states at t = 0: the case's initial state, or with chosen shares its
+        rest under them (:func:`seqopt.optimise.shares.initial_state`)."""
+        ca = self.ca
+        if not self.shares:
+            return ca.DM(case.y0[case.free])
+        from seqopt.optimise.shares import initial_state
+
+        return initial_state(case.compiled.dyn, self.shares, self.S_sym)[list(case.free)]
+
     def _dynamics(self, case: CaseBlock):
         ca, d = self.ca, self.degree
         dyn = case.compiled.dyn
         nf, n = len(case.free), self.n_pts
-        y0 = dyn.initial_state()
+        y0 = case.y0
         z0 = y0[case.free] / case.scale
         Z0 = np.tile(z0[:, None], (1, n))
         case.Z = self._variable(f"states ({case.compiled.mesh.loading})", nf * n, Z0.ravel("F"),
@@ -560,10 +668,12 @@ class StartNLP:
         free_abs = ca.repmat(S, 1, n) * Z + offset
         Y = self._full_states(case, free_abs, xs, vs, n)
         v_ref, a_ref = ca.vertcat(*vs), ca.vertcat(*accs)
-        F = case.compiled.ode_held.map(n, "serial")(Y, v_ref, a_ref)
+        ode, out, chosen = self._held_functions(case)
+        F = ode.map(n, "serial")(Y, v_ref, a_ref, *chosen)
+        y0_free = self._initial_free(case)
         # collocation equations, all intervals at once: the interval start is the previous
-        # interval's last point (the rest state for the first)
-        A = ca.horzcat(ca.DM(z0), Z + offset / ca.repmat(S, 1, n))
+        # interval's last point (the initial state for the first)
+        A = ca.horzcat(y0_free / S, Z + offset / ca.repmat(S, 1, n))
         D = np.zeros((n + 1, n))
         for i in range(self.n_intervals):
             for j in range(d):
@@ -575,23 +685,25 @@ class StartNLP:
         self._constrain("dynamics", resid, 0.0, 0.0)
         case.residual = ca.vec(resid)
 
-        tension, traction, xc = case.compiled.out_held.map(n, "serial")(Y, v_ref, a_ref)
+        tension, traction, xc = out.map(n, "serial")(Y, v_ref, a_ref, *chosen)
         # the extra points: the interval polynomials evaluated inside, no new variables
         L = np.zeros((n + 1, self.n_ext))
         for e, (i, tau) in enumerate(self.extra_interval):
             for r in range(d + 1):
                 L[i * d + r, e] = np.polyval(lagrange_basis(self.tau, r), tau)
-        A_abs = ca.horzcat(ca.DM(y0[case.free]), free_abs)
+        A_abs = ca.horzcat(y0_free, free_abs)
         free_e = ca.mtimes(A_abs, ca.sparsify(ca.DM(L)))
         t_ext = self._symbolic_point_times(extra=True)
         xe, ve, ae = self._drive_motion(t_ext, extra=True)
         Ye = self._full_states(case, free_e, xe, ve, self.n_ext)
-        te, qe, xce = case.compiled.out_held.map(self.n_ext, "serial")(
-            Ye, ca.vertcat(*ve), ca.vertcat(*ae))
+        te, qe, xce = out.map(self.n_ext, "serial")(
+            Ye, ca.vertcat(*ve), ca.vertcat(*ae), *chosen)
+        speeds = dyn.slices()["v"]
         case.signals = Signals(tension_N=ca.horzcat(tension, te),
                                traction_N=ca.horzcat(traction, qe),
-                               takeup_travel_m=ca.horzcat(xc, xce))
-        case.collocation_signals = Signals(tension, traction, xc)
+                               takeup_travel_m=ca.horzcat(xc, xce),
+                               speed_m_s=ca.horzcat(Y[speeds, :], Ye[speeds, :]))
+        case.collocation_signals = Signals(tension, traction, xc, Y[speeds, :])
 
     def _interval_lengths_at_points(self):
         """1 x n_pts: the length of the interval each collocation point is in."""
@@ -616,10 +728,15 @@ class StartNLP:
                 if pl.name == "max_tension" and "peak_tension" in terms:
                     continue  # the peak variable carries the rating: tension <= peak <= rating
                 margin = pl.margin(case.signals)
+                if pl.window != "all":  # at standstill: the points after the stop's end
+                    margin = margin[:, [int(i) for i in self._standstill_points()]]
                 rows = margin / self.ca.repmat(self.ca.DM(pl.size), 1, margin.shape[1])
                 shift = self.limit_shifts.get((loading, i))
                 if shift is not None:
-                    shift = np.broadcast_to(np.asarray(shift, float), margin.shape)
+                    shift = np.asarray(shift, float)
+                    if pl.window != "all" and shift.shape[-1] == self.n_pts + self.n_ext:
+                        shift = shift[..., [int(j) for j in self._standstill_points()]]
+                    shift = np.broadcast_to(shift, margin.shape)
                     rows = rows - self.ca.DM(shift)
                 if self.opt.elastic_weight > 0:
                     # elastic: the limit may give by a slack the objective pays for, so
@@ -628,14 +745,23 @@ class StartNLP:
                     slack = self._variable(name, 1, 0.0, 0.0, np.inf)
                     self.slacks.append((name, self.ca.vec(rows)))
                     at = self._at_every_point(self._interval_copies(name, slack, 0.0))
+                    if pl.window != "all":
+                        at = at[:, [int(i) for i in self._standstill_points()]]
                     rows = rows + self.ca.repmat(at, rows.shape[0], 1)
                 self._constrain(f"{pl.name} limit", rows, 0.0, np.inf)
 
+    def _standstill_points(self) -> np.ndarray:
+        """Indices (collocation points, then extra points) of the points after Ts: the
+        last phase."""
+        last = self.mesh.n_phases - 1
+        return np.concatenate([np.nonzero(self.col_phase == last)[0],
+                               self.n_pts + np.nonzero(self.ext_phase == last)[0]])
+
     def _objective(self):
         ca = self.ca
-        from seqopt.statics import steady_tensions
+        from seqopt.optimise.objective import settle_tension_N
 
-        running = {c.compiled.mesh.loading: steady_tensions(c.compiled.mesh).element_tension_N
+        running = {c.compiled.mesh.loading: settle_tension_N(self.problem, c.compiled.mesh)
                    for c in self.cases}
         f = 0
         self.peaks = {}
@@ -667,7 +793,8 @@ class StartNLP:
                 sig = case.collocation_signals
                 if term.window == "settle":
                     sig = Signals(sig.tension_N[:, list(cols)], sig.traction_N[:, list(cols)],
-                                  sig.takeup_travel_m[:, list(cols)])
+                                  sig.takeup_travel_m[:, list(cols)],
+                                  sig.speed_m_s[:, list(cols)])
                 s = term.signal(sig, case.compiled.mesh.loading)
                 total = total + ca.sumsqr(s)
                 count += s.numel()
@@ -710,6 +837,8 @@ class StartNLP:
         for name, sl in self._wname:
             if name == "start_time":
                 w0[sl] = float(T[:, 3 if self.pb.decision.min_duration_s else 0].max() / self.Ts)
+            if name == "stop_time":
+                w0[sl] = float(T[:, 3].max() / self.Ts)
         return self._fill_copies(w0)
 
     def project(self, w0: np.ndarray, iterations: int = 5, tol: float = 1e-8) -> np.ndarray:
@@ -772,9 +901,17 @@ class StartNLP:
     def schedule_of(self, w, strategy: str = "optimised") -> Schedule:
         # IPOPT holds bounds to within its tolerance: -1e-9 s is a start at 0
         T = np.clip(self.breakpoints_of(w), 0.0, self.Ts)
-        return schedule_of_breakpoints(self.problem.model.meta.name, self.drive_names,
-                                       T, self.Ts, self.vc, self.v,
-                                       self.shape, strategy)
+        if self.stop:
+            T = mirrored(T, self.Ts)
+        sched = schedule_of_breakpoints(self.problem.model.meta.name, self.drive_names,
+                                        T, self.Ts, self.vc, self.v,
+                                        self.shape, strategy)
+        if self.shares:
+            from seqopt.optimise.shares import recorded
+
+            sched = sched.model_copy(update={"shares": recorded(self.shares,
+                                                                w[self._slice("shares")])})
+        return sched.model_copy(update={"kind": "stop"}) if self.stop else sched
 
     def objective_scale(self) -> float:
         """IPOPT's objective scaling factor.

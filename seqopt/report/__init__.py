@@ -53,7 +53,7 @@ __all__ = ["Comparison", "Run", "compare", "parse_strategies", "render_report",
 
 
 def default_title(comp: Comparison) -> str:
-    return f"Start strategies compared: {comp.name}"
+    return f"{comp.problem.kind.capitalize()} strategies compared: {comp.name}"
 
 
 def render_report(comp: Comparison, title: str | None = None) -> dict[str, bytes]:

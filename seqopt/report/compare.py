@@ -4,6 +4,10 @@ A comparison is a set of labelled schedules (the strategies of section 6.5, sche
 an optimiser's result) simulated on each loading case of a problem, with the simulation
 contract's metrics and the limits of the problem each run breaks. Nothing is written
 here: :func:`seqopt.report.write_report` renders a finished comparison.
+
+A stop problem (``problem.kind`` stop) compares stop schedules: the stop strategies
+(:data:`~seqopt.strategies.STOP_STRATEGIES`) and stop schedule files, each run from the
+steady running state (:func:`seqopt.simulate.running_state`).
 """
 
 from __future__ import annotations
@@ -15,11 +19,13 @@ import numpy as np
 
 from seqopt.errors import InputError
 from seqopt.limits import Violation, check_limits, min_tension_on_mesh_N
+from seqopt.model.control import model_with_shares
 from seqopt.model.mesh import section_elements, sections
 from seqopt.schema.problem import LoadedProblem, load_problem
 from seqopt.schema.schedule import Schedule, load_schedule
 from seqopt.simulate import CompiledModel, SimulationResult, compile_model, simulate
-from seqopt.strategies import STRATEGIES, WaveDelay, make_schedule, wave_delays
+from seqopt.strategies import (STOP_STRATEGIES, STRATEGIES, WaveDelay, make_schedule,
+                               sequenced_stop_schedule, wave_delays)
 
 
 @dataclass
@@ -116,6 +122,7 @@ class Comparison:
         return {
             "problem": self.name,
             "problem_file": p.source,
+            "kind": p.kind,
             "model": p.model.meta.name,
             "loading": self.loadings,
             "elements": self.elements,
@@ -154,14 +161,16 @@ def given_delays(problem: LoadedProblem, delays_s: list[float]) -> list[WaveDela
     return out
 
 
-def parse_strategies(names: list[str] | None) -> list[str]:
-    """Validated strategy names (default: all of :data:`~seqopt.strategies.STRATEGIES`)."""
+def parse_strategies(names: list[str] | None, kind: str = "start") -> list[str]:
+    """Validated strategy names (default: all of :data:`~seqopt.strategies.STRATEGIES`,
+    of a stop all of :data:`~seqopt.strategies.STOP_STRATEGIES`)."""
+    known = STRATEGIES if kind == "start" else STOP_STRATEGIES
     if names is None:
-        return list(STRATEGIES)
+        return list(known)
     for n in names:
-        if n not in STRATEGIES:
+        if n not in known:
             raise InputError("", "strategies", f"unknown strategy '{n}' (one of "
-                                               f"{', '.join(STRATEGIES)})")
+                                               f"{', '.join(known)})")
     if len(set(names)) != len(names):
         raise InputError("", "strategies", "a strategy is listed twice")
     return list(names)
@@ -178,16 +187,20 @@ def strategy_schedules(problem: LoadedProblem, strategies: list[str] | None = No
     first loading case. A single-drive model has nothing to sequence: the sequenced
     strategies are skipped with a note.
 
+    A stop problem's are the stop strategies: ``concurrent-stop`` its reference schedule,
+    ``sequenced-stop`` timed by the delays as the sequenced starts are.
+
     Returns (schedules by strategy name, the delays used, where they came from, notes).
     """
-    names = parse_strategies(strategies)
+    names = parse_strategies(strategies, problem.kind)
     model = problem.model
     notes = []
-    sequenced = [n for n in names if n != "concurrent"]
+    concurrent = problem.reference_schedule().strategy
+    sequenced = [n for n in names if n != concurrent]
     if sequenced and len(model.drives) < 2:
         notes.append(f"{', '.join(sequenced)} skipped: {model.meta.name} has one drive, so "
-                     f"only 'concurrent' applies")
-        names = [n for n in names if n == "concurrent"]
+                     f"only '{concurrent}' applies")
+        names = [n for n in names if n == concurrent]
         sequenced = []
     delays: list[WaveDelay] = []
     source = ""
@@ -200,8 +213,11 @@ def strategy_schedules(problem: LoadedProblem, strategies: list[str] | None = No
             source = f"measured by impulse response on loading '{case}'"
     schedules = {}
     for n in names:
-        if n == "concurrent":
+        if n == concurrent:
             schedules[n] = problem.reference_schedule()
+        elif n == "sequenced-stop":
+            schedules[n] = sequenced_stop_schedule(problem.reference_schedule(),
+                                                   [d.travel_time_s for d in delays])
         else:
             schedules[n] = make_schedule(model, n, [d.travel_time_s for d in delays],
                                          duration_s=problem.problem.start.duration_s)
@@ -218,13 +234,27 @@ def _measure_delays(problem: LoadedProblem, loading: str, elements: int | None,
         return wave_delays(problem.model, loading, elements)
 
 
+def check_kind(problem: LoadedProblem, schedule: Schedule, source: str = "") -> Schedule:
+    """``schedule``, if it makes the problem's motion: a start problem's schedules are
+    starts (:meth:`Schedule.check_start`), a stop problem's stops; else an
+    :class:`InputError` naming ``kind``."""
+    if problem.kind == "start":
+        return schedule.check_start(source)
+    if schedule.kind != "stop":
+        raise InputError(source, "kind", f"a '{schedule.kind}' schedule for a stop problem: "
+                                         f"its schedules are stops (kind 'stop')")
+    return schedule
+
+
 def schedule_files(problem: LoadedProblem, paths: list[str | Path],
                    taken: set[str] = frozenset()) -> dict[str, Schedule]:
-    """Schedule files, checked against the problem's model, labelled by file name (the
-    path where two names clash or a name is already ``taken``)."""
+    """Schedule files, checked against the problem's model and motion
+    (:func:`check_kind`), labelled by file name (the path where two names clash or a
+    name is already ``taken``)."""
     out = {}
     for path in paths:
-        sched = load_schedule(path).check_start(str(path)).for_model(problem.model, str(path))
+        sched = check_kind(problem, load_schedule(path), str(path)).for_model(problem.model,
+                                                                             str(path))
         label = Path(path).stem
         if label in out or label in taken:
             label = str(path)
@@ -252,7 +282,8 @@ def run_comparison(problem: LoadedProblem | str | Path, schedules: dict[str, Sch
                                                        "schedule applies")
     model = problem.model
     # every schedule checked before any simulation, so a bad one costs nothing
-    checked = {label: s.for_model(model, label) for label, s in schedules.items()}
+    checked = {label: check_kind(problem, s, label).for_model(model, label)
+               for label, s in schedules.items()}
     n_el = elements_for(problem, elements)
     settle_s = problem.problem.decision.settle_s
     jobs = [(label, case) for case in problem.problem.loading for label in checked]
@@ -261,11 +292,14 @@ def run_comparison(problem: LoadedProblem | str | Path, schedules: dict[str, Sch
     def one(label: str, case: str) -> Run:
         sched = checked[label]
         shapes = tuple(d.shape for d in sched.drives)
-        key = (case, shapes)
+        # a schedule with chosen shares runs on the drives as it set them
+        shares = tuple(sorted((k, v.model_dump_json()) for k, v in (sched.shares or {}).items()))
+        key = (case, shapes, shares)
         if key not in compiled:
-            compiled[key] = compile_model(model, case, n_el, shapes)
-        result = simulate(model, sched, case, elements=n_el, settle_s=settle_s,
-                          compiled=compiled[key])
+            compiled[key] = compile_model(model_with_shares(model, sched.shares, label), case,
+                                          n_el, shapes)
+        result = simulate(model, sched, case, event=sched.kind, elements=n_el,
+                          settle_s=settle_s, compiled=compiled[key])
         return Run(label, case, sched, result, check_limits(problem, result))
 
     if progress:
@@ -301,9 +335,10 @@ def _with_progress(jobs, one) -> list[Run]:
 def compare(problem: LoadedProblem | str | Path, strategies: list[str] | None = None,
             schedule_paths: list[str | Path] = (), elements: int | None = None,
             delays_s: list[float] | None = None, progress: bool = True) -> Comparison:
-    """What ``seqopt compare`` does before writing: the strategies (default all three)
-    and any schedule files, simulated over the problem's loading cases."""
-    names = parse_strategies(strategies)
+    """What ``seqopt compare`` does before writing: the strategies (default all three, of a
+    stop both stop strategies) and any schedule files, simulated over the problem's
+    loading cases."""
+    names = parse_strategies(strategies, as_problem(problem).kind)
     problem = as_problem(problem)
     # files first: a bad file is refused before the delays are measured
     files = schedule_files(problem, list(schedule_paths), taken=set(names))

@@ -14,7 +14,12 @@ axis labels with units, legends, drives and the carry/return boundary marked.
 * :func:`takeup_travel`: the take-up's travel against time, all schedules, with the stops
   less margin (Figs. 6.19, 6.25, 6.29);
 * :func:`drive_speeds`: each drive's reference speed, one panel per schedule (Figs. 6.16,
-  6.22, 6.26).
+  6.22, 6.26);
+* :func:`belt_speeds` (a stop): the belt's highest and lowest speed against time, all
+  schedules, with the running speed the belt must not overrun.
+
+A stop comparison's figures are the same, over the stop from its command (the motion is
+the problem's ``kind``).
 
 :func:`render_figures` renders them all to PNG bytes.
 """
@@ -172,14 +177,14 @@ def tension_map(comp: Comparison, loading: str):
             _edge_label(ax, mesh.position_m[node], name, True, "k")
         _edge_label(ax, mesh.position_m[mesh.takeup_node], "take-up", True, "white", inside=True)
         ax.axhline(res.start_end_s, color="white", lw=0.8, ls="-.")
-        ax.text(0.99, res.start_end_s, "end of start ", transform=ax.get_yaxis_transform(),
+        ax.text(0.99, res.start_end_s, f"end of {comp.problem.kind} ", transform=ax.get_yaxis_transform(),
                 ha="right", va="bottom", fontsize=8, color="white")
         ax.set_title(run.label, pad=14)
         ax.set_xlabel("position along the loop from the head (m)")
         ax.set_xlim(edges[0], edges[-1])
     axes[0][0].set_ylabel("time (s)")
     fig.colorbar(im, ax=axes[0].tolist(), label="belt tension (kN)", shrink=0.9)
-    fig.suptitle(_heading(comp, "Belt tension during the start", loading)
+    fig.suptitle(_heading(comp, f"Belt tension during the {comp.problem.kind}", loading)
                  + "\ndashed: drives, dotted: take-up, solid: return/carry boundary",
                  fontsize=11)
     return fig
@@ -213,7 +218,8 @@ def tension_envelopes(comp: Comparison, loading: str):
     ax.set_ylabel("belt tension (kN)")
     ax.grid(alpha=0.3)
     ax.legend(loc="center left", bbox_to_anchor=(1.06, 0.5), fontsize=8)
-    ax.set_title(_heading(comp, "Tension envelopes over the start", loading), pad=14)
+    ax.set_title(_heading(comp, f"Tension envelopes over the {comp.problem.kind}", loading),
+                 pad=14)
     return fig
 
 
@@ -242,7 +248,7 @@ def drive_tractions(comp: Comparison, loading: str):
         ax.set_ylabel("traction (kN)")
         ax.set_title(run.label, loc="left", fontsize=10)
         ax.grid(alpha=0.3)
-    axes[-1, 0].set_xlabel("time (s)  (dash-dot: end of start)")
+    axes[-1, 0].set_xlabel(f"time (s)  (dash-dot: end of {comp.problem.kind})")
     handles, labels = axes[0, 0].get_legend_handles_labels()
     if not np.allclose(runs[0].traction_caps_N(comp.problem),
                        runs[0].traction_caps_N(comp.problem)[:, :1]):
@@ -269,11 +275,33 @@ def takeup_travel(comp: Comparison, loading: str):
     ax.axhline(lo, color="firebrick", lw=1.2, ls="--")
     ax.axhline(0.0, color="k", lw=0.6)
     ax.axvline(runs[0].result.start_end_s, color="0.4", lw=0.8, ls="-.")
-    ax.set_xlabel("time (s)  (dash-dot: end of start)")
+    ax.set_xlabel(f"time (s)  (dash-dot: end of {comp.problem.kind})")
     ax.set_ylabel("take-up travel (m)\n+ down, paying out belt")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="center right")
     ax.set_title(_heading(comp, "Take-up travel", loading))
+    return fig
+
+
+def belt_speeds(comp: Comparison, loading: str):
+    """The belt's highest and lowest node speed (m/s) against time, one colour per
+    schedule, with the running speed (the stop's overrun limit)."""
+    runs = comp.runs_for(loading)
+    fig, axes = new_figure(10.0, 4.8)
+    ax = axes[0][0]
+    for i, run in enumerate(runs):
+        v = run.result.node_speed_m_s
+        ax.plot(run.result.t_s, v.max(axis=1), color=schedule_colour(i), lw=1.6,
+                label=f"{run.label} (max {v.max():.3f} m/s)")
+        ax.plot(run.result.t_s, v.min(axis=1), color=schedule_colour(i), lw=1.0, ls=":")
+    ax.axhline(comp.problem.speed_m_s, color="firebrick", lw=1.2, ls="--",
+               label="running speed (overrun limit)")
+    ax.axvline(runs[0].result.start_end_s, color="0.4", lw=0.8, ls="-.")
+    ax.set_xlabel(f"time (s)  (dash-dot: end of {comp.problem.kind}; dotted: lowest speed)")
+    ax.set_ylabel("belt speed (m/s)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    ax.set_title(_heading(comp, "Belt speed", loading))
     return fig
 
 
@@ -313,6 +341,8 @@ def render_figures(comp: Comparison, dpi: int = DPI
     by_case[""].append("drive_speeds.png")
     makers = (("tension_map", tension_map), ("tension_envelopes", tension_envelopes),
               ("drive_traction", drive_tractions), ("takeup_travel", takeup_travel))
+    if comp.problem.kind == "stop":
+        makers += (("belt_speed", belt_speeds),)
     stems = {}
     for case in comp.loadings:
         # two case names that differ only in unsafe characters must not share a file

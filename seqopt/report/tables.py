@@ -8,6 +8,8 @@ tables with their worst value, the bound and the time.
 
 from __future__ import annotations
 
+import numpy as np
+
 from seqopt.limits import Violation
 from seqopt.report.compare import Comparison, Run
 
@@ -135,6 +137,23 @@ def takeup_table(comp: Comparison, loading: str) -> str:
             "6.29)\n\n" + md_table(header, rows))
 
 
+def speed_table(comp: Comparison, loading: str) -> str:
+    """A stop's belt speed (m/s): the highest node speed of each run and its time, against
+    the overrun limit (the running speed plus ``stop.overrun_allowance_m_s``)."""
+    runs = comp.runs_for(loading)
+    top = comp.problem.speed_m_s + comp.problem.problem.stop.overrun_allowance_m_s
+    header = ["belt speed"] + [r.label for r in runs] + ["limit"]
+    highest, when = [], []
+    for r in runs:
+        v = r.result.node_speed_m_s
+        i = int(np.argmax(v.max(axis=1)))
+        highest.append(cell(float(v.max()), bool(r.broken("overrun")), "{:.4f}"))
+        when.append(f"{r.result.t_s[i]:.2f}")
+    rows = [["highest belt speed (m/s)"] + highest + [f"{top:.4f}"],
+            ["at (s after the stop command)"] + when + ["-"]]
+    return "Belt speed during the stop (m/s; overrun above the limit)\n\n" + md_table(header, rows)
+
+
 def violations_list(comp: Comparison) -> str:
     """The broken limits of each run as a markdown list."""
     lines = []
@@ -177,12 +196,14 @@ def report_markdown(comp: Comparison, title: str, figures: dict[str, list[str]])
     """The whole ``comparison.md``; ``figures`` maps a loading case ('' for all) to the
     figure files to show with it."""
     p = comp.problem
-    st = p.problem.start
+    st = p.motion
+    way = "start to" if p.kind == "start" else "stop from"
     out = [f"# {title}", "",
-           f"Problem `{comp.name}` on model `{p.model.meta.name}`: a {st.duration_s:g} s start "
-           f"to {p.speed_m_s:g} m/s ({st.shape} S-curve, creep {st.creep_speed_m_s:g} m/s), "
+           f"Problem `{comp.name}` on model `{p.model.meta.name}`: a {st.duration_s:g} s {way} "
+           f"{p.speed_m_s:g} m/s ({st.shape} S-curve, creep {st.creep_speed_m_s:g} m/s), "
            f"loading {', '.join(repr(c) for c in comp.loadings)}, {comp.elements} elements, "
-           f"{p.problem.decision.settle_s:g} s simulated after the start. "
+           f"{p.problem.decision.settle_s:g} s simulated after the {p.kind}"
+           + (" (from the steady running state). " if p.kind == "stop" else ". ") +
            f"Values that break a limit of the problem are **bold {WARN}**.", ""]
     if comp.notes:
         out += [f"> Note: {n}" for n in comp.notes] + [""]
@@ -193,6 +214,8 @@ def report_markdown(comp: Comparison, title: str, figures: dict[str, list[str]])
     for case in comp.loadings:
         out += [f"## Loading '{case}'", "", section_tension_tables(comp, case), "",
                 traction_tables(comp, case), "", takeup_table(comp, case), ""]
+        if p.kind == "stop":
+            out += [speed_table(comp, case), ""]
         for fig in figures.get(case, []):
             out += [f"![{fig}]({fig})", ""]
     out += ["## Broken limits", "", violations_list(comp), ""]

@@ -31,6 +31,8 @@ from pydantic import Field, model_validator
 from seqopt.errors import InputError
 from seqopt.physics import profiles
 from seqopt.schema.model import MAX_ELEMENTS, PLC_RESOLUTION_S, ConveyorModel, Strict
+from seqopt.schema.shares import ShareBounds, check_shares
+from seqopt.schema.stop import StopSpec, check_stop
 
 
 class StartSpec(Strict):
@@ -78,7 +80,9 @@ class Objective(Strict):
     * ``peak_traction``: the highest drive traction over the reference tension (with one
       drive, the peak drive torque over its radius);
     * ``start_time``: the start duration over the problem's ``start.duration_s`` when the
-      duration is free (``decision.min_duration_s``), else the latest T0 over Ts.
+      duration is free (``decision.min_duration_s``), else the latest T0 over Ts;
+    * ``stop_time`` (a stop, ``[stop]``): the latest standstill after the stop command over
+      ``stop.duration_s``.
     """
 
     peak_tension: Annotated[float, Field(ge=0, le=1e6)] = 1.0
@@ -86,11 +90,14 @@ class Objective(Strict):
     oscillation: Annotated[float, Field(ge=0, le=1e6)] = 0.0
     reversal: Annotated[float, Field(ge=0, le=1e6)] = 0.0
     start_time: Annotated[float, Field(ge=0, le=1e6)] = 0.0
+    stop_time: Annotated[float, Field(
+        ge=0, le=1e6, description="Weight of the stopping time (a stop): the latest "
+                                  "standstill after the stop command over stop.duration_s.")] = 0.0
 
     @model_validator(mode="after")
     def _some(self):
         if (self.peak_tension + self.peak_traction + self.oscillation + self.reversal
-                + self.start_time) <= 0:
+                + self.start_time + self.stop_time) <= 0:
             raise ValueError("at least one objective weight must be positive")
         return self
 
@@ -107,6 +114,10 @@ class Decision(Strict):
     min_s_curve_s: Annotated[float, Field(ge=PLC_RESOLUTION_S, le=3600)] = 2.0
     max_T0_s: Annotated[float, Field(ge=0, le=3600)] | None = None
     settle_s: Annotated[float, Field(ge=0, le=600)] = 5.0
+    shares: Annotated[list[ShareBounds], Field(
+        max_length=100, description="Controlled drives whose load-share setting (a "
+        "slave's ratio, a speed loop's droop) the optimiser chooses within bounds "
+        "(seqopt.schema.shares).")] = []
 
 
 class SolverOptions(Strict):
@@ -180,7 +191,10 @@ class Problem(Strict):
     loading: Annotated[list[Annotated[str, Field(min_length=1, max_length=64)]],
                        Field(min_length=1, max_length=20)]
     elements: Annotated[int, Field(ge=4, le=MAX_ELEMENTS)] | None = None
-    start: StartSpec
+    start: StartSpec | None = None
+    stop: Annotated[StopSpec | None, Field(
+        description="The controlled stop every stop schedule makes, from steady running "
+                    "(seqopt.schema.stop); with a [start] too, `--stop` selects it.")] = None
     limits: Limits = Limits()
     objective: Objective = Objective()
     decision: Decision = Decision()
@@ -188,6 +202,12 @@ class Problem(Strict):
 
     @model_validator(mode="after")
     def _feasible_bounds(self):
+        if self.start is None and self.stop is None:
+            raise ValueError("a problem declares a [start] or a [stop] (or both)")
+        if self.start is None:
+            return self._common_bounds()
+        if self.stop is None and self.objective.stop_time > 0:
+            raise ValueError("objective.stop_time weighs a stop: the problem has no [stop]")
         if self.start.speed_m_s is not None and self.start.creep_speed_m_s >= self.start.speed_m_s:
             raise ValueError("start.creep_speed_m_s must be below start.speed_m_s")
         d = self.decision
@@ -198,6 +218,9 @@ class Problem(Strict):
             raise ValueError(f"decision: the shortest ramp ({d.min_ramp_s} s) and S-curve "
                              f"({d.min_s_curve_s} s) do not fit in start.duration_s "
                              f"({self.start.duration_s} s)")
+        return self._common_bounds()
+
+    def _common_bounds(self):
         lim = self.limits
         if (lim.min_tension_N is not None and lim.max_tension_N is not None
                 and lim.min_tension_N >= lim.max_tension_N):
@@ -208,25 +231,28 @@ class Problem(Strict):
 
 
 class LoadedProblem:
-    """A validated problem with its model loaded and defaults resolved."""
+    """A validated problem with its model loaded and defaults resolved.
+
+    ``kind`` is the motion the problem's schedules make: ``start`` where the problem has a
+    ``[start]``, else ``stop``; :meth:`for_stop` is the same problem's stop. ``motion`` is
+    that motion's table (:class:`StartSpec` or :class:`~seqopt.schema.stop.StopSpec`,
+    which share duration, speeds and shape)."""
 
     def __init__(self, problem: Problem, model: ConveyorModel, source: str):
         self.problem = problem
         self.model = model
         self.source = source
+        self.kind = "start" if problem.start is not None else "stop"
         for case in problem.loading:
             if case not in model.loading_names():
                 raise InputError(source, "loading", f"unknown loading case '{case}' (model has "
                                                     f"{', '.join(model.loading_names())})")
+        if problem.stop is not None:
+            check_stop(self, source)
+        check_shares(problem.decision.shares, model, source)
         v = model.running_speed_m_s
-        if problem.start.speed_m_s is not None and problem.start.speed_m_s > v * (1 + 1e-9):
-            raise InputError(source, "start.speed_m_s",
-                             f"{problem.start.speed_m_s} m/s exceeds the running speed of model "
-                             f"'{model.meta.name}' ({v} m/s)")
-        if problem.start.creep_speed_m_s >= self.speed_m_s:
-            raise InputError(source, "start.creep_speed_m_s",
-                             f"{problem.start.creep_speed_m_s} m/s is not below the running "
-                             f"speed {self.speed_m_s} m/s")
+        if problem.start is not None:
+            self._check_start(v)
         tk = model.takeup
         margin = problem.limits.takeup_margin_m
         if tk.travel_max_m - margin <= 0 or tk.travel_min_m + margin >= 0:
@@ -238,18 +264,49 @@ class LoadedProblem:
             raise InputError(source, "limits.max_tension_N",
                              f"{problem.limits.max_tension_N} N is below the take-up's span "
                              f"tension at rest ({tk.span_tension_at_rest_N:.0f} N): infeasible")
-        self._check_profile_limits()
+        for kind in ("start", "stop"):
+            if getattr(problem, kind) is not None:
+                self.kind, kept = kind, self.kind
+                self._check_profile_limits()
+                self.kind = kept
+
+    def _check_start(self, v: float) -> None:
+        problem, model, source = self.problem, self.model, self.source
+        if problem.start.speed_m_s is not None and problem.start.speed_m_s > v * (1 + 1e-9):
+            raise InputError(source, "start.speed_m_s",
+                             f"{problem.start.speed_m_s} m/s exceeds the running speed of model "
+                             f"'{model.meta.name}' ({v} m/s)")
+        if problem.start.creep_speed_m_s >= self.speed_m_s:
+            raise InputError(source, "start.creep_speed_m_s",
+                             f"{problem.start.creep_speed_m_s} m/s is not below the running "
+                             f"speed {self.speed_m_s} m/s")
+
+    def for_stop(self) -> "LoadedProblem":
+        """This problem's stop (its ``[stop]``): the same problem with ``kind`` stop."""
+        from copy import copy
+
+        if self.problem.stop is None:
+            raise InputError(self.source, "stop", "the problem has no [stop] table")
+        out = copy(self)
+        out.kind = "stop"
+        return out
+
+    @property
+    def motion(self):
+        """The table of the motion the schedules make: ``[start]`` or ``[stop]``."""
+        return self.problem.start if self.kind == "start" else self.problem.stop
 
     def _check_profile_limits(self) -> None:
         """The acceleration and jerk limits are minimum durations of each drive's ramp and
         S-curve (:func:`seqopt.physics.profiles.shortest_s_curve_s`): they must fit in the
         start, and a jerk limit needs an S-curve whose jerk is bounded."""
-        lim, st = self.problem.limits, self.problem.start
+        lim, st = self.problem.limits, self.motion
         shapes = self.problem.decision.shapes or [st.shape]
         if lim.max_jerk_m_s3 is not None and "linear" in shapes:
             raise InputError(self.source, "limits.max_jerk_m_s3",
                              "the linear S-curve steps its acceleration, so its jerk is "
                              "unbounded: use shape harrison or nordell")
+        where = f"{self.kind}.duration_s"
         for shape in shapes:
             ramp = self.shortest_ramp_s if st.creep_speed_m_s > 0 else 0.0
             s_curve = self.shortest_s_curve_s(shape)
@@ -262,21 +319,21 @@ class LoadedProblem:
                 raise InputError(self.source, field,
                                  f"needs a ramp of at least {ramp:.3g} s and a {shape} "
                                  f"S-curve of at least {s_curve:.3g} s, which do not fit in "
-                                 f"start.duration_s ({st.duration_s} s): infeasible")
+                                 f"{where} ({st.duration_s} s): infeasible")
 
     @property
     def shortest_ramp_s(self) -> float:
         """Each drive's shortest ramp to the creep speed, s: ``decision.min_ramp_s`` or
         what ``limits.max_acceleration_m_s2`` needs, whichever is longer."""
         return max(self.problem.decision.min_ramp_s,
-                   profiles.shortest_ramp_s(self.problem.start.creep_speed_m_s,
+                   profiles.shortest_ramp_s(self.motion.creep_speed_m_s,
                                             self.problem.limits.max_acceleration_m_s2))
 
     def shortest_s_curve_s(self, shape: str | None = None) -> float:
         """Each drive's shortest S-curve of ``shape`` (default the start's), s:
         ``decision.min_s_curve_s`` or what the acceleration and jerk limits need,
         whichever is longer."""
-        lim, st = self.problem.limits, self.problem.start
+        lim, st = self.problem.limits, self.motion
         return max(self.problem.decision.min_s_curve_s,
                    profiles.shortest_s_curve_s(st.creep_speed_m_s, self.speed_m_s,
                                                shape or st.shape, lim.max_acceleration_m_s2,
@@ -284,7 +341,7 @@ class LoadedProblem:
 
     @property
     def speed_m_s(self) -> float:
-        return self.problem.start.speed_m_s or self.model.running_speed_m_s
+        return self.motion.speed_m_s or self.model.running_speed_m_s
 
     @property
     def max_tension_N(self) -> float:
@@ -297,10 +354,12 @@ class LoadedProblem:
 
     def reference_schedule(self):
         """The concurrent schedule of this problem's start (ramp and creep of the model's
-        reference start, stretched or shortened to the problem's duration)."""
+        reference start, stretched or shortened to the problem's duration); of a stop, the
+        same profile mirrored (``kind`` stop): every drive slows down at the command and
+        comes to rest at ``stop.duration_s``."""
         from seqopt.schema.schedule import DriveProfile, Schedule
 
-        st = self.problem.start
+        st = self.motion
         ref = self.model.reference_start
         res = PLC_RESOLUTION_S
         dur = st.duration_s
@@ -315,7 +374,9 @@ class LoadedProblem:
                                creep_speed_m_s=st.creep_speed_m_s, speed_m_s=self.speed_m_s,
                                shape=st.shape)
                   for d in self.model.drives_in_running_order()]
-        return Schedule(model=self.model.meta.name, strategy="concurrent", drives=drives)
+        return Schedule(model=self.model.meta.name,
+                        strategy="concurrent" if self.kind == "start" else "concurrent-stop",
+                        kind=self.kind, drives=drives)
 
 
 def model_reference(ref: str, problem_path: Path, source: str = "") -> Path:
