@@ -237,6 +237,11 @@ def _section_tensions(mesh: Mesh, node_force: np.ndarray, held: list[int], rest:
     return T
 
 
+MASTER_RESIDUAL = 1e-9
+"""Largest mismatch of a speed-holding master's traction with its slaves, per unit of its
+rating, that the statics accept (0.25 mN on a 250 kN drive)."""
+
+
 def steady_tensions(mesh: Mesh) -> StaticState:
     """Steady running tensions of ``mesh`` (see module docstring)."""
     from scipy.optimize import root
@@ -278,7 +283,9 @@ def steady_tensions(mesh: Mesh) -> StaticState:
             return [(traction(T, k) - f) / plan.rated_N[k] for k, f in zip(masters, u)]
 
         sol = root(residual, np.zeros(len(masters)), method="hybr", tol=1e-12)
-        if not sol.success:
+        # hybr may stop short of its tolerance on the rounding of the tensions; what counts
+        # is the residual itself (per unit of the masters' ratings)
+        if not sol.success and np.max(np.abs(residual(sol.x))) > MASTER_RESIDUAL:
             raise ComputationError(f"statics: the masters' tractions with their slaves did "
                                    f"not converge ({sol.message})")
         shared = with_masters(sol.x)

@@ -439,3 +439,21 @@ def test_downhill_shares_keep_the_belt_tight_where_velocity_held_drives_cannot()
     run = simulate(model, concurrent_schedule(model), "full", settle_s=10.0).metrics()
     assert not run["slack"]["occurred"]
     assert run["belt"]["min_tension_N"] > 20e3
+
+
+def test_downhill_statics_share_by_any_ratio():
+    """Over the slaves' ratios an optimiser may choose (0.1-0.6, both head drives alike),
+    loaded and empty, on two meshes, the statics converge and the tail takes
+    1 / (1 + 2 r 90/250) of the running traction (the isochronous master holds the
+    speed, its slaves follow it by the ratio)."""
+    from seqopt.model.control import model_with_shares
+
+    model = load_model("example_downhill_controlled")
+    for r in np.linspace(0.1, 0.6, 6):
+        shared = model_with_shares(model, {"head_1": {"ratio": r}, "head_2": {"ratio": r}})
+        for case in ("full", "empty"):
+            for elements in (40, 60):
+                st = static_state(shared, case, elements=elements)
+                tail = next(d for d in st.drives if d.name == "tail")
+                assert tail.share == pytest.approx(1.0 / (1.0 + 2 * r * 90.0 / 250.0),
+                                                   rel=1e-6), (r, case, elements)
