@@ -247,13 +247,6 @@ SHARE_FIELDS = {"speed": "droop_percent", "slave": "ratio"}
 it, ``[decision.shares]``): a speed loop's droop, a slave's ratio."""
 
 
-def share_value(drive) -> float:
-    """Drive ``drive``'s share setting (:data:`SHARE_FIELDS`) as the model sets it."""
-    if drive.control == "speed":
-        return float(drive.speed_control.droop_percent)
-    return float(drive.slave.ratio)
-
-
 def model_with_shares(model, shares, source: str = ""):
     """``model`` with the share settings ``shares`` (drive name -> an object or dict with
     ``ratio`` for a slave or ``droop_percent`` for a speed loop, e.g. a schedule's

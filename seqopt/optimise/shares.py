@@ -27,19 +27,19 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from seqopt.errors import InputError
-from seqopt.model.control import (SHARE_FIELDS, linear_shared_forces_N, plan_with_shares,
-                                  share_value)
+from seqopt.model.control import SHARE_FIELDS, linear_shared_forces_N, plan_with_shares
 from seqopt.model.rest import node_gravity_N
-from seqopt.schema.shares import ChosenShare
+from seqopt.schema.shares import ChosenShare, share_value
 
 
 @dataclass(frozen=True)
 class ShareDecision:
-    """One chosen share setting: its drive (name, running-order index ``k``), the setting
-    (``field``: ``ratio`` or ``droop_percent``) and its bounds."""
+    """One chosen share setting: its drives (names, running-order indices ``ks``: one
+    setting for all of them), the setting (``field``: ``ratio`` or ``droop_percent``) and
+    its bounds."""
 
-    drive: str
-    k: int
+    drives: tuple[str, ...]
+    ks: tuple[int, ...]
     field: str
     lower: float
     upper: float
@@ -48,7 +48,8 @@ class ShareDecision:
 def share_decisions(problem, model) -> list[ShareDecision]:
     """The problem's ``[[decision.shares]]`` on ``model``'s drives (running order)."""
     names = [d.name for d in model.drives_in_running_order()]
-    return [ShareDecision(s.drive, names.index(s.drive), s.field, *s.bounds)
+    return [ShareDecision(tuple(s.drives), tuple(names.index(n) for n in s.drives), s.field,
+                          *s.bounds)
             for s in problem.problem.decision.shares]
 
 
@@ -59,16 +60,17 @@ def start_values(decisions: list[ShareDecision], model, schedule=None) -> np.nda
     chosen = (schedule.shares or {}) if schedule is not None else {}
     out = []
     for s in decisions:
-        value = getattr(chosen.get(s.drive), s.field, None) if s.drive in chosen else None
-        out.append(share_value(drives[s.drive]) if value is None else float(value))
+        first = s.drives[0]
+        value = getattr(chosen.get(first), s.field, None) if first in chosen else None
+        out.append(share_value(drives[first]) if value is None else float(value))
     return np.array(out, float)
 
 
 def recorded(decisions: list[ShareDecision], values) -> dict[str, ChosenShare]:
     """The chosen values as a schedule records them (``Schedule.shares``), each held to
     its bounds (IPOPT keeps bounds to within its tolerance)."""
-    return {s.drive: ChosenShare(**{s.field: float(np.clip(v, s.lower, s.upper))})
-            for s, v in zip(decisions, values)}
+    return {name: ChosenShare(**{s.field: float(np.clip(v, s.lower, s.upper))})
+            for s, v in zip(decisions, values) for name in s.drives}
 
 
 def check_supported(decisions: list[ShareDecision], dyn, source: str = "") -> None:
@@ -85,15 +87,16 @@ def check_supported(decisions: list[ShareDecision], dyn, source: str = "") -> No
         raise InputError(source, "decision.shares", "chosen shares where every drive shares "
                                                     "the load need a gravity or force take-up")
     for s in decisions:
-        if SHARE_FIELDS[dyn.mesh.drive(s.drive).control] != s.field:
-            raise InputError(source, "decision.shares", f"drive '{s.drive}': {s.field} is "
-                                                        f"not its setting")
+        for name in s.drives:
+            if SHARE_FIELDS[dyn.mesh.drive(name).control] != s.field:
+                raise InputError(source, "decision.shares", f"drive '{name}': {s.field} is "
+                                                            f"not its setting")
 
 
 def _plan(dyn, decisions, s):
     order = [dyn.mesh.drive(name) for name in dyn.mesh.drive_names]
     return plan_with_shares(dyn.control, dyn.mesh.model, order,
-                            {d.k: s[i] for i, d in enumerate(decisions)})
+                            {k: s[i] for i, d in enumerate(decisions) for k in d.ks})
 
 
 def share_functions(dyn, decisions: list[ShareDecision]):

@@ -7,16 +7,18 @@ slave's ratio (``ratio``, :class:`seqopt.schema.model.SlaveControl`). A problem 
 the optimiser choose them, beside the breakpoints, within bounds:
 
     [[decision.shares]]
-    drive = "head_1"
+    drive = ["head_1", "head_2"]   # one ratio for both
     ratio = [0.1, 0.5]
 
     [[decision.shares]]
-    drive = "tail"             # a speed loop
+    drive = "tail"                 # a speed loop
     droop_percent = [0.5, 5.0]
 
 Each entry names a drive of the model that is ``speed``-controlled (its ``droop_percent``)
-or a ``slave`` (its ``ratio``), with the model's own value inside the bounds (the
-optimiser starts from it). A chosen droop stays positive: an isochronous loop (0 %)
+or a ``slave`` (its ``ratio``), or a list of such drives that get one setting together
+(as drives of one design are set alike; it also spares the optimiser a choice between
+drives whose split hardly matters), with the model's own value inside the bounds (the
+optimiser starts from it; the drives of a list must have the same). A chosen droop stays positive: an isochronous loop (0 %)
 shares by another rule (see :mod:`seqopt.model.control`), which a continuous decision
 cannot cross. The optimised schedule records the chosen values (``Schedule.shares``); the
 forward check, ``seqopt simulate`` and ``seqopt export`` run and export them.
@@ -41,8 +43,11 @@ class ShareBounds(Strict):
     """One controlled drive's share setting as a decision, ``[lower, upper]`` (equal
     bounds fix it): ``ratio`` of a slave, or ``droop_percent`` of a speed loop."""
 
-    drive: Annotated[str, Field(min_length=1, max_length=64,
-                                description="The drive (its name in the model).")]
+    drive: Annotated[Annotated[str, Field(min_length=1, max_length=64)]
+                     | Annotated[list[Annotated[str, Field(min_length=1, max_length=64)]],
+                                 Field(min_length=1, max_length=100)], Field(
+        description="The drive (its name in the model), or a list of drives that get one "
+                    "setting together.")]
     ratio: Annotated[RatioBound | None, Field(
         description="Bounds of a slave's ratio (its torque per unit of its rating over its "
                     "master's).")] = None
@@ -59,6 +64,11 @@ class ShareBounds(Strict):
         if lo > hi:
             raise ValueError(f"{given[0]}: the lower bound {lo} exceeds the upper {hi}")
         return self
+
+    @property
+    def drives(self) -> list[str]:
+        """The drives this setting is chosen for."""
+        return [self.drive] if isinstance(self.drive, str) else list(self.drive)
 
     @property
     def field(self) -> str:
@@ -82,35 +92,49 @@ class ChosenShare(Strict):
 _CONTROL_OF = {"ratio": "slave", "droop_percent": "speed"}
 
 
+def share_value(drive) -> float:
+    """A speed-controlled or slave drive's share setting as the model sets it: a speed
+    loop's ``droop_percent``, a slave's ``ratio``."""
+    if drive.control == "speed":
+        return float(drive.speed_control.droop_percent)
+    return float(drive.slave.ratio)
+
+
 def check_shares(shares: list[ShareBounds], model, source: str) -> None:
     """Refuse, naming the field, a share decision on a drive the model lacks, on a drive
     whose control has no such setting (velocity-held, torque-controlled, or a slave's
     droop), twice for one drive, or with the model's own value outside its bounds."""
-    from seqopt.model.control import share_value
-
     drives = {d.name: d for d in model.drives}
     seen = set()
     for i, s in enumerate(shares):
         where = f"decision.shares[{i}]"
-        d = drives.get(s.drive)
-        if d is None:
+        values = set()
+        for name in s.drives:
+            d = drives.get(name)
+            if d is None:
+                raise InputError(source, f"{where}.drive",
+                                 f"unknown drive '{name}' (the model has "
+                                 f"{', '.join(drives)})")
+            if name in seen:
+                raise InputError(source, f"{where}.drive", f"drive '{name}' is listed twice")
+            seen.add(name)
+            need = _CONTROL_OF[s.field]
+            if d.control != need:
+                what = {"velocity": "velocity-held, its share is its node's balance",
+                        "torque": "torque-controlled, it has no share setting",
+                        "speed": "a speed loop: its setting is droop_percent",
+                        "slave": "a slave: its setting is ratio"}[d.control]
+                raise InputError(source, f"{where}.{s.field}",
+                                 f"drive '{name}' is {what}; {s.field} is a {need} drive's")
+            lo, hi = s.bounds
+            value = share_value(d)
+            if not lo <= value <= hi:
+                raise InputError(source, f"{where}.{s.field}",
+                                 f"the model's {s.field} of drive '{name}' ({value:g}) lies "
+                                 f"outside [{lo:g}, {hi:g}]; the optimiser starts from it")
+            values.add(value)
+        if len(values) > 1:
             raise InputError(source, f"{where}.drive",
-                             f"unknown drive '{s.drive}' (the model has "
-                             f"{', '.join(drives)})")
-        if s.drive in seen:
-            raise InputError(source, f"{where}.drive", f"drive '{s.drive}' is listed twice")
-        seen.add(s.drive)
-        need = _CONTROL_OF[s.field]
-        if d.control != need:
-            what = {"velocity": "velocity-held, its share is its node's balance",
-                    "torque": "torque-controlled, it has no share setting",
-                    "speed": "a speed loop: its setting is droop_percent",
-                    "slave": "a slave: its setting is ratio"}[d.control]
-            raise InputError(source, f"{where}.{s.field}",
-                             f"drive '{s.drive}' is {what}; {s.field} is a {need} drive's")
-        lo, hi = s.bounds
-        value = share_value(d)
-        if not lo <= value <= hi:
-            raise InputError(source, f"{where}.{s.field}",
-                             f"the model's {s.field} of drive '{s.drive}' ({value:g}) lies "
-                             f"outside [{lo:g}, {hi:g}]; the optimiser starts from it")
+                             f"the drives {', '.join(s.drives)} get one {s.field} together, "
+                             f"but the model sets them differently "
+                             f"({', '.join(f'{v:g}' for v in sorted(values))})")
