@@ -374,6 +374,8 @@ def _cmd_optimise(args) -> int:
     problem = api.load_problem(args.problem)
     if args.stop_problem:  # the problem's [stop], where it has a [start] too
         problem = problem.for_stop()
+    elif problem.problem.estop is not None:  # brakes of an emergency stop
+        return _cmd_optimise_estop(args, problem)
     weights = _parse_objective(args.objective)
     objective = api.objective_weights(weights, "--objective") if weights is not None else None
     options = api.solver_options(problem, _parse_solver_options(args.solver), "--solver")
@@ -406,6 +408,37 @@ def _cmd_optimise(args) -> int:
     if not res.verified:
         raise ComputationError(f"{res.failure_message()}; outputs written to {args.out} for "
                                f"inspection")
+    return 0
+
+
+ESTOP_FINDING_EXIT = 4
+"""Exit status of ``seqopt optimise`` on an [estop] problem that no brake setting within
+its bounds can meet (a design finding, written to estop.json)."""
+
+
+def _cmd_optimise_estop(args, problem) -> int:
+    """``seqopt optimise`` on an [estop] problem: the brakes' timing and force
+    (:mod:`seqopt.optimise.estop`); exit 0 verified, 3 not verified, 4 a design finding."""
+    from seqopt.errors import ComputationError
+    from seqopt.io import cannot_write
+    from seqopt.optimise.estop import optimise_estop
+
+    _check_memory(args, problem.model, args.elements or problem.problem.elements, "optimise")
+    res = optimise_estop(problem, args.elements,
+                         log=None if args.quiet else (lambda m: print(m, file=sys.stderr)))
+    try:
+        res.save(args.out)
+    except OSError as exc:
+        raise cannot_write(args.out, exc) from None
+    if not args.quiet:
+        print("\n".join(res.summary_lines()))
+        print(f"wrote {args.out}/estop.json")
+    if not res.feasible:
+        print(f"seqopt: design finding: {res.finding()}", file=sys.stderr)
+        return ESTOP_FINDING_EXIT
+    if not res.verified:
+        raise ComputationError(f"verification failed: {res.violations[0]}; outputs written "
+                               f"to {args.out} for inspection")
     return 0
 
 

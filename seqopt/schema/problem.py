@@ -30,6 +30,7 @@ from pydantic import Field, model_validator
 
 from seqopt.errors import InputError
 from seqopt.physics import profiles
+from seqopt.schema.estop import EstopSpec
 from seqopt.schema.model import MAX_ELEMENTS, PLC_RESOLUTION_S, ConveyorModel, Strict
 from seqopt.schema.shares import ShareBounds, check_shares
 from seqopt.schema.stop import StopSpec, check_stop
@@ -199,9 +200,14 @@ class Problem(Strict):
     objective: Objective = Objective()
     decision: Decision = Decision()
     solver: SolverOptions = SolverOptions()
+    estop: Annotated[EstopSpec | None, Field(
+        description="An emergency stop whose brakes are optimised "
+                    "(seqopt.schema.estop).")] = None
 
     @model_validator(mode="after")
     def _feasible_bounds(self):
+        if self.estop is not None and self.start is None:
+            raise ValueError("an [estop] needs the [start] that brings the belt to speed")
         if self.start is None and self.stop is None:
             raise ValueError("a problem declares a [start] or a [stop] (or both)")
         if self.start is None:
