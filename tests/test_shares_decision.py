@@ -137,7 +137,7 @@ def test_the_chosen_shares_are_what_is_simulated_and_exported(fixed_and_chosen, 
     ([{"drive": "booster"}], "decision.shares[0]", "give one of ratio"),
     ([{"drive": "tail", "droop_percent": [0.0, 2.0]}], "decision.shares[0].droop_percent",
      "greater than 0"),
-    ([{"drive": ["booster", "tail"], "ratio": [0.1, 1.0]}], "decision.shares[0].ratio",
+    ([{"drives": ["booster", "tail"], "ratio": [0.1, 1.0]}], "decision.shares[0].ratio",
      "drive 'tail' is a speed loop: its setting is droop_percent"),
 ])
 def test_bad_share_tables_are_one_line_errors_naming_the_field(shares, field, words):
@@ -193,7 +193,7 @@ def test_drives_given_one_setting_together():
     data = read_toml(resolve_path("example_downhill_controlled", "models"))
     data["drives"][1]["slave"]["ratio"] = 0.4
     model = validate(ConveyorModel, data, "downhill, unequal ratios")
-    with pytest.raises(InputError, match=r"decision.shares\[0\].drive: the drives head_1, "
+    with pytest.raises(InputError, match=r"decision.shares\[0\].drives: the drives head_1, "
                                          r"head_2 get one ratio together, but the model sets "
                                          r"them differently \(0.3, 0.4\)"):
         api.load_problem(ROOT / "problems" / "example_downhill_controlled_shares.toml", model)

@@ -48,7 +48,7 @@ class ShareDecision:
 def share_decisions(problem, model) -> list[ShareDecision]:
     """The problem's ``[[decision.shares]]`` on ``model``'s drives (running order)."""
     names = [d.name for d in model.drives_in_running_order()]
-    return [ShareDecision(tuple(s.drives), tuple(names.index(n) for n in s.drives), s.field,
+    return [ShareDecision(tuple(s.names), tuple(names.index(n) for n in s.names), s.field,
                           *s.bounds)
             for s in problem.problem.decision.shares]
 

@@ -430,12 +430,20 @@ def _parts(field: FieldInfo):
     return bare, inner, list(field.metadata), optional, item, item_constraints
 
 
+def _keyed_class(bare) -> type[BaseModel] | None:
+    """The class of a ``dict[str, Class]`` field's values (a table of tables by name)."""
+    if typing.get_origin(bare) is dict:
+        return _model_class(typing.get_args(bare)[1])
+    return None
+
+
 def nested_schema(field: FieldInfo) -> tuple[type[BaseModel] | None, bool]:
-    """The class a field holds (a table, or with ``True`` an array of tables), if any."""
+    """The class a field holds (a table, a table of such tables by name, or with ``True``
+    an array of tables), if any."""
     bare, _, _, _, item, _ = _parts(field)
     if item is not None:
         return _model_class(item), True
-    return _model_class(bare), False
+    return _keyed_class(bare) or _model_class(bare), False
 
 
 def _literal(value) -> str:
@@ -483,6 +491,9 @@ def type_text(field: FieldInfo, labels: dict[type, str]) -> str:
         if cls is not None:
             return f"array of {{ref}}`{cls.__name__} <{labels[cls]}>`"
         return f"list of {_type_text(item)}"
+    cls = _keyed_class(bare)
+    if cls is not None:
+        return f"table of {{ref}}`{cls.__name__} <{labels[cls]}>` by name"
     cls = _model_class(bare)
     if cls is not None:
         return f"{{ref}}`{cls.__name__} <{labels[cls]}>`"
@@ -605,6 +616,8 @@ def schema_places(root: type[BaseModel], json: bool = False, root_table: str = "
             if sub is None:
                 continue
             key = f"{path}.{name}" if path else name
+            if _keyed_class(_parts(field)[0]) is not None:
+                key += ".<name>"
             if json:
                 place = f"`{key}[]`" if array else f"`{key}`"
             else:

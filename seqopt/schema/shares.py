@@ -7,7 +7,7 @@ slave's ratio (``ratio``, :class:`seqopt.schema.model.SlaveControl`). A problem 
 the optimiser choose them, beside the breakpoints, within bounds:
 
     [[decision.shares]]
-    drive = ["head_1", "head_2"]   # one ratio for both
+    drives = ["head_1", "head_2"]  # one ratio for both
     ratio = [0.1, 0.5]
 
     [[decision.shares]]
@@ -15,7 +15,8 @@ the optimiser choose them, beside the breakpoints, within bounds:
     droop_percent = [0.5, 5.0]
 
 Each entry names a drive of the model that is ``speed``-controlled (its ``droop_percent``)
-or a ``slave`` (its ``ratio``), or a list of such drives that get one setting together
+or a ``slave`` (its ``ratio``), or ``drives``, a list of such drives that get one setting
+together
 (as drives of one design are set alike; it also spares the optimiser a choice between
 drives whose split hardly matters), with the model's own value inside the bounds (the
 optimiser starts from it; the drives of a list must have the same). A chosen droop stays positive: an isochronous loop (0 %)
@@ -43,11 +44,11 @@ class ShareBounds(Strict):
     """One controlled drive's share setting as a decision, ``[lower, upper]`` (equal
     bounds fix it): ``ratio`` of a slave, or ``droop_percent`` of a speed loop."""
 
-    drive: Annotated[Annotated[str, Field(min_length=1, max_length=64)]
-                     | Annotated[list[Annotated[str, Field(min_length=1, max_length=64)]],
-                                 Field(min_length=1, max_length=100)], Field(
-        description="The drive (its name in the model), or a list of drives that get one "
-                    "setting together.")]
+    drive: Annotated[str, Field(min_length=1, max_length=64,
+                                description="The drive (its name in the model).")] | None = None
+    drives: Annotated[list[Annotated[str, Field(min_length=1, max_length=64)]], Field(
+        min_length=1, max_length=100, description="Instead of `drive`: drives that get one "
+                                                  "setting together.")] | None = None
     ratio: Annotated[RatioBound | None, Field(
         description="Bounds of a slave's ratio (its torque per unit of its rating over its "
                     "master's).")] = None
@@ -57,6 +58,8 @@ class ShareBounds(Strict):
 
     @model_validator(mode="after")
     def _one_bound(self):
+        if (self.drive is None) == (self.drives is None):
+            raise ValueError("give drive (one drive) or drives (a list that gets one setting)")
         given = [k for k in ("ratio", "droop_percent") if getattr(self, k) is not None]
         if len(given) != 1:
             raise ValueError("give one of ratio (a slave) or droop_percent (a speed loop)")
@@ -66,9 +69,9 @@ class ShareBounds(Strict):
         return self
 
     @property
-    def drives(self) -> list[str]:
+    def names(self) -> list[str]:
         """The drives this setting is chosen for."""
-        return [self.drive] if isinstance(self.drive, str) else list(self.drive)
+        return [self.drive] if self.drive is not None else list(self.drives)
 
     @property
     def field(self) -> str:
@@ -85,8 +88,12 @@ class ChosenShare(Strict):
     """A drive's share setting as a schedule records it: ``ratio`` of a slave or
     ``droop_percent`` of a speed loop."""
 
-    ratio: Annotated[float, Field(gt=0, le=10.0)] | None = None
-    droop_percent: Annotated[float, Field(ge=0, le=50.0)] | None = None
+    ratio: Annotated[float, Field(
+        gt=0, le=10.0, description="A slave's chosen ratio (its torque per unit of its "
+                                   "rating over its master's).")] | None = None
+    droop_percent: Annotated[float, Field(
+        ge=0, le=50.0, description="A speed loop's chosen droop, % of the running speed at "
+                                   "rated traction.")] | None = None
 
 
 _CONTROL_OF = {"ratio": "slave", "droop_percent": "speed"}
@@ -108,15 +115,16 @@ def check_shares(shares: list[ShareBounds], model, source: str) -> None:
     seen = set()
     for i, s in enumerate(shares):
         where = f"decision.shares[{i}]"
+        key = f"{where}.{'drive' if s.drive is not None else 'drives'}"
         values = set()
-        for name in s.drives:
+        for name in s.names:
             d = drives.get(name)
             if d is None:
-                raise InputError(source, f"{where}.drive",
+                raise InputError(source, key,
                                  f"unknown drive '{name}' (the model has "
                                  f"{', '.join(drives)})")
             if name in seen:
-                raise InputError(source, f"{where}.drive", f"drive '{name}' is listed twice")
+                raise InputError(source, key, f"drive '{name}' is listed twice")
             seen.add(name)
             need = _CONTROL_OF[s.field]
             if d.control != need:
@@ -134,7 +142,7 @@ def check_shares(shares: list[ShareBounds], model, source: str) -> None:
                                  f"outside [{lo:g}, {hi:g}]; the optimiser starts from it")
             values.add(value)
         if len(values) > 1:
-            raise InputError(source, f"{where}.drive",
-                             f"the drives {', '.join(s.drives)} get one {s.field} together, "
+            raise InputError(source, key,
+                             f"the drives {', '.join(s.names)} get one {s.field} together, "
                              f"but the model sets them differently "
                              f"({', '.join(f'{v:g}' for v in sorted(values))})")
