@@ -8,14 +8,15 @@ the site has no brake, "an emergency stop simply sees the power cut to the motor
 the system comes to rest under its own weight and friction", and "a stopping time of
 4.5 s for a fully loaded belt is longer than required".
 
-What the code computes (128 elements, the problem's 9 s S-curve, 5 s at speed): the
-loaded belt's controlled stop ends holding 1082 N (the load's downhill pull; 542 N half
-loaded), the empty one 4 N; after a power failure the loaded belt is at rest (every node
-below 0.05 m/s) 4.9-5.0 s later (the drive node 4.3 s), the half-loaded 5.9-6.1 s, and
-the anti-rollback then holds the same 1080 N. So the power-fail stop is shorter than the
+What the code computes (128 elements, the problem's 9 s S-curve, 5 to 15 s at speed):
+the loaded belt's controlled stop ends holding 1082 N (the load's downhill pull; 542 N
+half loaded), the empty one 2-4 N; after a power failure the loaded belt is at rest
+(every node below 0.05 m/s) 4.7-5.0 s later, by the phase of the counterweight's
+oscillation at the failure (the drive node 4.3 s), the half-loaded 5.9-6.1 s, and the
+anti-rollback then holds the same 1080 N (541 N half loaded). So the power-fail stop is shorter than the
 9 s controlled stop; against the 4.5 s stop it is about as long (the drive node a little
 shorter, the furthest node a little longer), which these tests do not claim. Empty, the
-belt coasts on its drag alone and takes longer than either.
+belt coasts on its drag alone for 10.1 s, longer than either.
 """
 
 import os
