@@ -293,6 +293,33 @@ def test_each_worker_compiles_a_shared_model_once(scheduler, tmp_path):
     assert peaks == sorted(peaks, reverse=True)
 
 
+def _worker_settings(dask_worker):
+    import os
+
+    import dask
+
+    calls = {k: dask_worker.periodic_callbacks[k].callback_time
+             for k in ("tick", "monitor", "memory_monitor")}
+    return {"calls_ms": calls, "profile": dask.config.get("distributed.worker.profile.enabled"),
+            "MALLOC_TRIM_THRESHOLD_": os.environ.get("MALLOC_TRIM_THRESHOLD_"),
+            "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS")}
+
+
+def test_the_local_cluster_workers_have_its_settings(scheduler):
+    from distributed import Client
+
+    with Client(scheduler) as client:
+        got = list(client.run(_worker_settings).values())
+    assert len(got) == 2
+    for w in got:
+        # LOCAL_CLUSTER_CONFIG: no profiler, callbacks every 1 s, 5 s and 1 s (Dask's
+        # defaults: 20 ms, 500 ms, 100 ms); glibc's own trim threshold; the nanny's one
+        # BLAS thread kept
+        assert w == {"calls_ms": {"tick": 1000, "monitor": 5000, "memory_monitor": 1000},
+                     "profile": False, "MALLOC_TRIM_THRESHOLD_": None,
+                     "OPENBLAS_NUM_THREADS": "1"}
+
+
 @pytest.mark.parametrize("sig, group", [(signal.SIGTERM, False), (signal.SIGINT, True)])
 def test_an_interrupted_sweep_resumes_without_redoing_points(smoke_run, tmp_path, scheduler,
                                                              sig, group):
