@@ -503,12 +503,15 @@ def _refine_in_time(nlp: StartNLP, w: np.ndarray, mesh: PhaseMesh, groups, runs_
                     ver_nlp: dict) -> tuple[PhaseMesh, str]:
     """The next mesh in time: phases of ``groups`` with intervals of about
     ``interval_s`` at the optimum's breakpoints ``T``, and twice as many intervals (as the
-    last mesh had) in the phases where the forward run on the NLP's mesh broke a limit or
-    where the collocation and the forward run disagree most."""
+    last mesh had) in the phases where the forward run on the NLP's mesh broke a limit,
+    where the collocation and the forward run disagree most (in a drive's traction and in
+    an element's tension), and, when the two peaks disagree, where the forward run's peak
+    is."""
     T = nlp.breakpoints_of(w)
     new = PhaseMesh.from_groups(groups, T, mesh.Ts, mesh.t_end, opt.interval_s)
     B = np.array(new.boundaries(T), float)
     times = [m["time_s"] for m in ver_nlp["mismatches"] if m["case"] != "all"]
+    peak_disagrees = any(m["limit"] == "peak_tension_agreement" for m in ver_nlp["mismatches"])
     # the worst disagreement of tension and traction, per case, at the collocation points
     t_col = nlp.point_times(T)
     for colloc, run in zip(nlp.collocated(w), runs_nlp):
@@ -517,6 +520,14 @@ def _refine_in_time(nlp: StartNLP, w: np.ndarray, mesh: PhaseMesh, groups, runs_
             fwd = np.interp(t_col, run.t_s, run.drive_traction_N[:, k])
             dev = np.maximum(dev, np.abs(fwd - colloc["traction_N"][k]))
         times.append(float(t_col[int(np.argmax(dev))]))
+        dev = np.zeros_like(t_col)
+        for e, row in enumerate(np.atleast_2d(colloc["tension_N"])):
+            fwd = np.interp(t_col, run.t_s, run.element_tension_N[:, e])
+            dev = np.maximum(dev, np.abs(fwd - row))
+        times.append(float(t_col[int(np.argmax(dev))]))
+        if peak_disagrees:
+            # the instant of the forward run's peak, which the collocation misses
+            times.append(float(run.t_s[int(np.argmax(run.element_tension_N.max(axis=1)))]))
     refined = {int(np.clip(np.searchsorted(B, t, side="right") - 1, 0, new.n_phases - 1))
                for t in times}
     intervals = list(new.intervals)
