@@ -290,3 +290,19 @@ def test_site_conveyor_loaded_torque_decays_to_its_holding_value():
         ends[case] = (running, end)
     assert ends["full"][1] > 0.3 * ends["full"][0] > 0     # non-zero: it holds the load
     assert abs(ends["empty"][1]) < 0.01 * ends["full"][1]
+
+
+@pytest.mark.slow
+def test_controlled_downhill_stop_optimises_and_verifies():
+    """The downhill route with master-slave drives (issue 17) stops optimised and
+    verified on its model's mesh, with a peak no higher than its concurrent stop's on
+    either loading case (its sequenced stop needs wave delays that the 75 m between its
+    head drives cannot show on this mesh)."""
+    problem = load_problem(ROOT / "problems" / "example_downhill_controlled_stop.toml")
+    res = optimise(problem)
+    assert res.verification["passed"], res.verification["mismatches"]
+    comp = compare(problem, strategies=["concurrent-stop"], progress=False)
+    for case in problem.problem.loading:
+        conc = comp.run("concurrent-stop", case).result.element_tension_N.max()
+        opt = next(r for r in res.results if r.mesh.loading == case).element_tension_N.max()
+        assert opt <= conc * (1 + 1e-3)
