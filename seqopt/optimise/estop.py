@@ -414,7 +414,6 @@ def optimise_estop(problem: LoadedProblem, elements: int | None = None, log=None
              "ipopt.linear_solver": solver.linear_solver, "ipopt.sb": "yes",
              "ipopt.acceptable_iter": 5}
     iterations = 0
-    w0 = 0.5 * free
 
     s = ca.MX.sym("s", len(names))
 

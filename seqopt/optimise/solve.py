@@ -654,6 +654,7 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
     shifts = None        # limit shifts for the NLP's coarser element mesh
     shift_rounds = 0
     best = None   # the best verified (objective, schedule, verification, results) so far
+    results = None   # the last round's forward runs on the problem's mesh
     warm = False
     if len(nlp_c) > 1 and opt.case_continuation:
         # the first loading case alone, then every case from its optimum
@@ -679,7 +680,8 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
                                warm=warm or r > 0,
                                stage=stage, progress=progress, rows=rows, shifts=shifts)
         except ComputationError as exc:
-            if shifts is not None and nlp_c is not target and r < opt.max_rounds - 1:
+            if shifts is not None and results is not None and nlp_c is not target \
+                    and r < opt.max_rounds - 1:
                 # the coarse mesh cannot keep the margins the problem's mesh needs: the
                 # next round solves on the problem's mesh, from the schedule this one
                 # started from and its forward runs there

@@ -274,12 +274,8 @@ def takeup_travel(comp: Comparison, loading: str):
     ax.axhline(hi, color="firebrick", lw=1.2, ls="--", label="stops less margin")
     ax.axhline(lo, color="firebrick", lw=1.2, ls="--")
     ax.axhline(0.0, color="k", lw=0.6)
-    ax.axvline(runs[0].result.start_end_s, color="0.4", lw=0.8, ls="-.")
-    ax.set_xlabel(f"time (s)  (dash-dot: end of {comp.problem.kind})")
-    ax.set_ylabel("take-up travel (m)\n+ down, paying out belt")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="center right")
-    ax.set_title(_heading(comp, "Take-up travel", loading))
+    _time_axes(ax, comp, runs, loading, "Take-up travel",
+               "take-up travel (m)\n+ down, paying out belt", "center right")
     return fig
 
 
@@ -296,13 +292,21 @@ def belt_speeds(comp: Comparison, loading: str):
         ax.plot(run.result.t_s, v.min(axis=1), color=schedule_colour(i), lw=1.0, ls=":")
     ax.axhline(comp.problem.speed_m_s, color="firebrick", lw=1.2, ls="--",
                label="running speed (overrun limit)")
-    ax.axvline(runs[0].result.start_end_s, color="0.4", lw=0.8, ls="-.")
-    ax.set_xlabel(f"time (s)  (dash-dot: end of {comp.problem.kind}; dotted: lowest speed)")
-    ax.set_ylabel("belt speed (m/s)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper right")
-    ax.set_title(_heading(comp, "Belt speed", loading))
+    _time_axes(ax, comp, runs, loading, "Belt speed", "belt speed (m/s)", "upper right",
+               "; dotted: lowest speed")
     return fig
+
+
+def _time_axes(ax, comp: Comparison, runs, loading: str, what: str, ylabel: str,
+               legend_loc: str, xnote: str = "") -> None:
+    """The common frame of a quantity against time: the end of the start or stop
+    (dash-dot), the labels, grid, legend and title."""
+    ax.axvline(runs[0].result.start_end_s, color="0.4", lw=0.8, ls="-.")
+    ax.set_xlabel(f"time (s)  (dash-dot: end of {comp.problem.kind}{xnote})")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc=legend_loc)
+    ax.set_title(_heading(comp, what, loading))
 
 
 def drive_speeds(comp: Comparison):
