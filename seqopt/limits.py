@@ -255,15 +255,21 @@ def signals_of_run(result) -> Signals:
                    speed_m_s=result.node_speed_m_s.T)
 
 
-def check_limits(problem: LoadedProblem, result, tolerance: float = 0.0) -> list[Violation]:
+def check_limits(problem: LoadedProblem, result, tolerance: float = 0.0, *,
+                 limits: list[PathLimit] | None = None,
+                 signals: Signals | None = None) -> list[Violation]:
     """Every limit of ``problem`` that a simulated run breaks by more than ``tolerance`` (a
     fraction of each limit's size; 0.01 forgives 1 %): the worst row and instant of each
-    limit and sense that is broken."""
-    sig = signals_of_run(result)
+    limit and sense that is broken.
+
+    ``limits`` and ``signals``: :func:`path_limits` of ``problem`` on ``result.mesh`` and
+    :func:`signals_of_run` of ``result``, where the caller has built them already (they
+    are built here otherwise)."""
+    sig = signals_of_run(result) if signals is None else signals
     t = result.t_s
     worst: dict[tuple[str, str], Violation] = {}
     excess_of: dict[tuple[str, str], float] = {}
-    for pl in path_limits(problem, result.mesh):
+    for pl in path_limits(problem, result.mesh) if limits is None else limits:
         margin = np.asarray(pl.margin(sig), float) / pl.size[:, None]
         margin = np.broadcast_to(margin, (margin.shape[0], len(t))).copy()
         margin[:, ~window_columns(pl, t, result.start_end_s)] = np.inf

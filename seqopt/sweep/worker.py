@@ -87,15 +87,13 @@ def _finite(x) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def limit_margins(lp, result) -> dict[str, float]:
-    """The smallest margin of each limit of ``lp`` over a run's rows and instants, in
-    units of each row's size (>= 0: it holds; -0.05: broken by 5 % of its size)."""
-    from seqopt.limits import path_limits, signals_of_run
-
-    sig = signals_of_run(result)
+def limit_margins(limits, signals) -> dict[str, float]:
+    """The smallest margin of each of ``limits`` (:func:`seqopt.limits.path_limits`) over
+    the rows and instants of a run's ``signals`` (:func:`seqopt.limits.signals_of_run`),
+    in units of each row's size (>= 0: it holds; -0.05: broken by 5 % of its size)."""
     out: dict[str, float] = {}
-    for pl in path_limits(lp, result.mesh):
-        m = float(np.min(np.asarray(pl.margin(sig), float) / pl.size[:, None]))
+    for pl in limits:
+        m = float(np.min(np.asarray(pl.margin(signals), float) / pl.size[:, None]))
         out[pl.name] = min(out.get(pl.name, math.inf), m)
     return out
 
@@ -105,19 +103,21 @@ def run_metrics(lp, results, tolerance: float) -> dict:
     take-up travel (and its largest either way), traction and slip; each limit's least
     margin (``<limit>_margin_fraction``) and the worst of them; the number of limits
     broken by more than ``tolerance`` (:func:`seqopt.limits.check_limits`); whether the
-    belt went slack."""
-    from seqopt.limits import check_limits
+    belt went slack. The limits and signals of each run are built once, for its margins
+    and its check alike."""
+    from seqopt.limits import check_limits, path_limits, signals_of_run
 
     margins: dict[str, float] = {}
     broken = 0
     for r in results:
-        run = limit_margins(lp, r)
+        limits, sig = path_limits(lp, r.mesh), signals_of_run(r)
+        run = limit_margins(limits, sig)
         for name, m in run.items():
             margins[name] = min(margins.get(name, math.inf), m)
         # check_limits breaks a limit where its least margin is below -tolerance, the
         # same margins: a run whose margins all pass has none to count
         if run and min(run.values()) < -tolerance:
-            broken += len(check_limits(lp, r, tolerance))
+            broken += len(check_limits(lp, r, tolerance, limits=limits, signals=sig))
     slips = [np.nanmax(r.drive_slip_fraction) for r in results
              if not np.all(np.isnan(r.drive_slip_fraction))]
     out = {
