@@ -27,11 +27,29 @@ then its simulations and its metrics. Measured, on ``--points`` points of ``--pr
   the same over the simulator alone (the metrics counted as overhead too).
 
 Before anything is timed, this process and every worker run the same untimed point of
-another problem (``tests/data/smoke_problem.toml`` on 8 elements, through
-:func:`seqopt.sweep.worker.evaluate_point`): the imports a point needs (scipy.optimize for
-the statics of the limits is imported on first use, about 0.6 s), CasADi's integrator
-plugin and the schemas' first use are then paid by neither side, and no model the
-measurement uses is compiled in advance.
+another problem (``tests/data/smoke_problem.toml`` on 8 elements with the 1 km problem's
+traction-reversal limit, ``min_traction_fraction = -0.05``, through
+:func:`seqopt.sweep.worker.evaluate_point`): the imports a point needs (scipy.optimize,
+imported on first use by the statics of the traction-reversal limit: 0.5-1.1 s), CasADi's
+integrator plugin and the schemas' first use are then paid by neither side, and no model
+the measurement uses is compiled in advance. Until this version the warm-up point had no
+traction-reversal limit, so it imported nothing of scipy.optimize: every fresh worker paid
+that import on its first timed point, in every repeat, while the direct loop paid it at
+most once, in the first repeat; that was unfair to the sweep by 4-8 % of a 32-point sweep.
+``direct_new_imports`` (from the second repeat on) and each run's ``workers_new_imports``
+name the modules imported while timed, so that a warm-up that misses one shows.
+
+On Linux, ``direct_waited_s`` and each run's ``workers_waited_s`` are how long the thread
+that runs the points (the direct loop's, the workers' task threads) waited runnable for a
+core (``/proc/self/task/TID/schedstat``): the share of the wall time that another job
+took. ``unwaited_overhead_fraction`` is the overhead with these waits taken from both
+sides, ``(sweep_s - workers_waited_s) - (direct_s - direct_waited_s)`` over the latter: a
+diagnostic that a loaded machine moves far less than ``overhead_fraction``; the goal is
+``overhead_fraction``'s, on an idle machine. Under Linux's autogroup scheduling
+(``/proc/sys/kernel/sched_autogroup_enabled``), the processes started from one terminal
+session share one session's weight against the other sessions' jobs: where other
+sessions keep the cores busy, two workers get far less than twice the CPU time one gets,
+and the speed-up is not measurable.
 
 The three measurements are repeated ``--repeat`` times, in an order that rotates from one
 repeat to the next (direct, 1 worker, 2 workers; then 1, 2, direct; ...), so that a change
@@ -59,12 +77,16 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 WARM_PROBLEM = ROOT / "tests" / "data" / "smoke_problem.toml"
+# the warm-up point also has the traction-reversal limit (see warm_sweep)
+WARM_EXTRA = ('[[parameters]]\npath = "problem.limits.min_traction_fraction"\n'
+              'values = [-0.05]\n\n')
 
 
-def sweep_text(problem: Path, elements: int, durations: list[float]) -> str:
+def sweep_text(problem: Path, elements: int, durations: list[float], extra: str = "") -> str:
+    """A sweep file of ``problem``'s start durations (``extra``: further parameters)."""
     values = ", ".join(repr(d) for d in durations)
     return (f'problem = "{problem}"\nelements = {elements}\n\n[[parameters]]\n'
-            f'path = "problem.start.duration_s"\nvalues = [{values}]\n\n'
+            f'path = "problem.start.duration_s"\nvalues = [{values}]\n\n{extra}'
             f'[task]\nkind = "simulate"\nstrategy = "concurrent"\n')
 
 
@@ -116,15 +138,52 @@ def warm_point(spec, values: dict) -> str:
 
 
 def warm_sweep(tmp: Path):
+    """The warm-up sweep: one point of :data:`WARM_PROBLEM` with the traction-reversal
+    limit of the benchmark's problem (``min_traction_fraction``), whose statics import
+    scipy.optimize, and a limit broken, so that the limits' check runs too."""
     from seqopt.sweep import load_sweep
 
     f = tmp / "warm.toml"
-    f.write_text(sweep_text(WARM_PROBLEM, 8, [8.0]))
+    f.write_text(sweep_text(WARM_PROBLEM, 8, [8.0], WARM_EXTRA))
     return load_sweep(f)
 
 
 def _cpu_s() -> float:
     return time.process_time()
+
+
+def _waited_s(threads) -> float | None:
+    """Seconds ``threads`` of this process have waited runnable for a core (Linux's
+    /proc/self/task/TID/schedstat, second field); None without it."""
+    import threading
+
+    def waited(tid):
+        return int(Path(f"/proc/self/task/{tid}/schedstat").read_text().split()[1]) / 1e9
+
+    try:
+        waited(threading.main_thread().native_id)
+        return sum(waited(t.native_id) for t in threads)
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def _main_waited_s() -> float | None:
+    """The run-queue wait of this process's main thread (the direct loop's)."""
+    import threading
+
+    return _waited_s([threading.main_thread()])
+
+
+def _worker_waited_s() -> float | None:
+    """The run-queue wait of a Dask worker's task threads (named
+    ``<n>-Dask-Default-Threads-<pid>-<k>``, made on its first task)."""
+    import threading
+
+    return _waited_s([t for t in threading.enumerate() if "-Dask-Default-Threads-" in t.name])
+
+
+def _modules() -> list[str]:
+    return list(sys.modules)
 
 
 def swept(sweep_file: Path, workers: int, warm) -> dict:
@@ -139,22 +198,34 @@ def swept(sweep_file: Path, workers: int, warm) -> dict:
             tempfile.TemporaryDirectory() as out:
         status = client.run(warm_point, warm.spec, warm.points[0])
         assert set(status.values()) == {"ok"}, status
+        mods0, waited0 = client.run(_modules), client.run(_worker_waited_s)
         cpu0 = client.run(_cpu_s)
         t0 = time.perf_counter()
         outcome = run_sweep(loaded, Path(out) / "sweep", scheduler=cluster.scheduler_address,
                             progress=False)
         wall = time.perf_counter() - t0
         cpu1 = client.run(_cpu_s)
+        mods1, waited1 = client.run(_modules), client.run(_worker_waited_s)
     bad = [r for r in outcome.records if r["status"] != "ok"]
+    waits = [waited1[w] - waited0[w] for w in waited1
+             if waited1[w] is not None and waited0.get(w) is not None]
     return {"workers": workers, "sweep_s": wall, "points_not_ok": len(bad),
             "per_point_s": wall / len(outcome.records),
             "worker_busy_s": sum(r["wall_time_s"] for r in outcome.records),
             "workers_cpu_s": sum(cpu1[w] - cpu0[w] for w in cpu1),
+            "workers_waited_s": sum(waits) if len(waits) == len(waited1) else None,
+            "workers_new_imports": sorted(set().union(*(set(mods1[w]) - set(mods0[w])
+                                                        for w in mods1))),
             "compiled": sum(r["compiled"] for r in outcome.records)}
 
 
 def _median(rows: list[dict], key: str) -> float:
     return statistics.median(r[key] for r in rows)
+
+
+def _median_or_none(values) -> float | None:
+    values = list(values)
+    return None if any(v is None for v in values) else statistics.median(values)
 
 
 def main(argv=None) -> int:
@@ -187,15 +258,25 @@ def main(argv=None) -> int:
             for kind in kinds[r % 3:] + kinds[:r % 3]:
                 before = os.getloadavg()[0]
                 if kind == "direct":
+                    mods, waited = set(sys.modules), _main_waited_s()
                     rep.update(direct(problem, durations, args.elements, tolerance))
+                    after = _main_waited_s()
+                    rep["direct_waited_s"] = None if waited is None else after - waited
+                    rep["direct_new_imports"] = sorted(set(sys.modules) - mods)
                 else:
                     rep[kind] = swept(sweep_file, kind, warm)
                 load[str(kind)] = [before, os.getloadavg()[0]]
             one, two = rep[1], rep[2]
             simulator_s = rep["direct_s"] - rep["direct_metrics_s"]
+            unwaited = None
+            if rep["direct_waited_s"] is not None and one["workers_waited_s"] is not None:
+                d_s = rep["direct_s"] - rep["direct_waited_s"]
+                unwaited = (one["sweep_s"] - one["workers_waited_s"] - d_s) / d_s
             repeats.append({
                 "direct_s": rep["direct_s"], "direct_metrics_s": rep["direct_metrics_s"],
-                "direct_cpu_s": rep["direct_cpu_s"], "runs": [one, two],
+                "direct_cpu_s": rep["direct_cpu_s"], "direct_waited_s": rep["direct_waited_s"],
+                "direct_new_imports": rep["direct_new_imports"], "runs": [one, two],
+                "unwaited_overhead_fraction": unwaited,
                 "speedup": one["sweep_s"] / two["sweep_s"],
                 "overhead_per_point_s": (one["sweep_s"] - rep["direct_s"]) / args.points,
                 "overhead_fraction": (one["sweep_s"] - rep["direct_s"]) / rep["direct_s"],
@@ -206,6 +287,10 @@ def main(argv=None) -> int:
     runs = [{"workers": n, **{k: statistics.median(rp["runs"][n - 1][k] for rp in repeats)
                               for k in ("sweep_s", "per_point_s", "worker_busy_s",
                                         "workers_cpu_s")},
+             "workers_waited_s": _median_or_none(rp["runs"][n - 1]["workers_waited_s"]
+                                                 for rp in repeats),
+             "workers_new_imports": sorted(set().union(*(rp["runs"][n - 1]["workers_new_imports"]
+                                                         for rp in repeats))),
              "points_not_ok": max(rp["runs"][n - 1]["points_not_ok"] for rp in repeats),
              "compiled": max(rp["runs"][n - 1]["compiled"] for rp in repeats)}
             for n in (1, 2)]
@@ -215,10 +300,17 @@ def main(argv=None) -> int:
            "direct_s": _median(repeats, "direct_s"),
            "direct_metrics_s": _median(repeats, "direct_metrics_s"),
            "direct_cpu_s": _median(repeats, "direct_cpu_s"),
+           "direct_waited_s": _median_or_none(rp["direct_waited_s"] for rp in repeats),
+           # repeat 1's direct loop may be the first in this process to run a point: the
+           # later repeats' imports are what counts
+           "direct_new_imports": sorted(set().union(*(rp["direct_new_imports"]
+                                                      for rp in repeats[1:]))),
            "direct_per_point_s": _median(repeats, "direct_s") / args.points, "runs": runs,
            **{k: _median(repeats, k) for k in (
                "speedup", "overhead_per_point_s", "overhead_fraction",
                "overhead_over_simulator_fraction", "cpu_overhead_fraction")},
+           "unwaited_overhead_fraction": _median_or_none(rp["unwaited_overhead_fraction"]
+                                                         for rp in repeats),
            "load_average_range": [min(loads), max(loads)], "repeats": repeats}
     if args.json:
         print(json.dumps(out, indent=1))
@@ -238,6 +330,15 @@ def main(argv=None) -> int:
           f"{100 * out['overhead_fraction']:.1f} % of a direct point (goal <= 5 %); "
           f"{100 * out['overhead_over_simulator_fraction']:.1f} % over the simulator alone; "
           f"CPU {100 * out['cpu_overhead_fraction']:.1f} %")
+    if out["unwaited_overhead_fraction"] is not None:
+        print(f"  waiting for a core: the direct loop {out['direct_waited_s']:.2f} s, one "
+              f"worker's task thread {runs[0]['workers_waited_s']:.2f} s; overhead less "
+              f"these waits {100 * out['unwaited_overhead_fraction']:.1f} %")
+    for side, names in (("the direct loop", out["direct_new_imports"]),
+                        ("one worker", runs[0]["workers_new_imports"]),
+                        ("two workers", runs[1]["workers_new_imports"])):
+        if names:
+            print(f"  modules imported while timed, {side}: {', '.join(names)}")
     for i, rp in enumerate(repeats):
         print(f"  repeat {i + 1}: direct {rp['direct_s']:.2f} s, 1 worker "
               f"{rp['runs'][0]['sweep_s']:.2f} s, 2 workers {rp['runs'][1]['sweep_s']:.2f} s; "

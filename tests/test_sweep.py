@@ -208,6 +208,34 @@ def test_a_point_that_raises_or_is_invalid_is_recorded():
     assert rec["status"] == "invalid" and "off the return side" in rec["error"]
 
 
+def test_a_point_checks_its_limits_on_the_limits_it_built_for_its_margins():
+    from seqopt.limits import check_limits, path_limits, signals_of_run
+    from seqopt.sweep.worker import limit_margins, run_metrics, simulate_cases, \
+        strategy_schedule
+
+    loaded = load_sweep(SMOKE)
+    # with the 1 km problem's traction-reversal floor the concurrent start breaks it
+    params = [*loaded.sweep.parameters,
+              Parameter(path="problem.limits.min_traction_fraction", values=[-0.05])]
+    values = {"counterweight_mass_kg": 15000.0, "D1_distance_from_head_m": 100.0,
+              "min_traction_fraction": -0.05}
+    lp = build_point(loaded.spec.model_doc, loaded.spec.problem_doc, params, values)
+    runs, _, _ = simulate_cases(loaded.spec, lp, strategy_schedule(loaded.spec, lp))
+    counts = []
+    for tol in (0.0, 1e3):
+        broken = 0
+        for r in runs:
+            limits, sig = path_limits(lp, r.mesh), signals_of_run(r)
+            assert check_limits(lp, r, tol, limits=limits, signals=sig) == \
+                check_limits(lp, r, tol)
+            assert limit_margins(limits, sig) == limit_margins(path_limits(lp, r.mesh),
+                                                               signals_of_run(r))
+            broken += len(check_limits(lp, r, tol))
+        assert run_metrics(lp, runs, tol)["broken_limits"] == broken
+        counts.append(broken)
+    assert counts[0] > 0 and counts[1] == 0
+
+
 # ------------------------------------------------------------------- on the cluster
 @pytest.fixture(scope="module")
 def smoke_run(scheduler, tmp_path_factory):

@@ -23,6 +23,8 @@ def test_sweep_benchmark_smoke():
         assert run["points_not_ok"] == 0 and run["sweep_s"] > 0
         # one model: each worker that took a point compiled it once
         assert 1 <= run["compiled"] <= run["workers"]
+        # the warm-up point imported what a point needs: no worker imports while timed
+        assert run["workers_new_imports"] == []
     # the direct loop computes the points' metrics too, a part of its time
     assert 0 < out["direct_metrics_s"] < out["direct_s"] and out["direct_cpu_s"] > 0
     assert len(out["repeats"]) == 1 and set(out["repeats"][0]["load_average"]) == \
