@@ -672,19 +672,22 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
         mesh = PhaseMesh.from_breakpoints(breakpoint_rows(sched), mesh.Ts, mesh.t_end,
                                           opt.interval_s, tie_s=opt.tie_s)
         warm = True
-    for r in range(opt.max_rounds):
-        stage = f"round {r + 1} ({n_nlp} elements)"
+    checked = 0      # rounds whose optimum was simulated and checked
+    attempt = 0
+    while checked < opt.max_rounds:
+        attempt += 1
+        stage = f"round {attempt} ({n_nlp} elements)"
         rows = peak_rows(problem, mesh, sched, runs, opt, also=extra_rows)
         try:
             solved = solve_nlp(problem, at_shares(nlp_c, sched), mesh, sched, runs, opt,
-                               warm=warm or r > 0,
+                               warm=warm or attempt > 1,
                                stage=stage, progress=progress, rows=rows, shifts=shifts)
         except ComputationError as exc:
-            if shifts is not None and results is not None and nlp_c is not target \
-                    and r < opt.max_rounds - 1:
+            if shifts is not None and results is not None and nlp_c is not target:
                 # the coarse mesh cannot keep the margins the problem's mesh needs: the
                 # next round solves on the problem's mesh, from the schedule this one
-                # started from and its forward runs there
+                # started from and its forward runs there; a solve that ends without an
+                # optimum has nothing to check, so it takes none of the rounds
                 notes.append(f"{stage}: the shifted limits cannot be met on {n_nlp} "
                              f"elements ({exc}); the NLP moved to {n_target} elements")
                 log(f"  {notes[-1]}")
@@ -715,6 +718,7 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
             results = run_all(found, target)
             ver = verify(problem, found, peak, results, opt, agreement=runs)
         value = nlp.objective_value(w)
+        checked += 1
         rounds.append(_round_of(solved, n_nlp, mesh, ver["passed"]))
         log(f"  {stage}: {solved.status} in {solved.iterations} iterations "
             f"({solved.build_time_s:.1f} s to build, {solved.solve_time_s:.1f} s to solve), "
@@ -723,7 +727,7 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
         if ver["passed"] and extra_rows is None and (best is None or value < best[0]):
             best = (value, found, ver, results)
         sched_before, sched = sched, found
-        if r == opt.max_rounds - 1:
+        if checked == opt.max_rounds:
             break
         T = nlp.breakpoints_of(w)
         groups = _regrouped(nlp, w, solved.lam_g, solved.lam_p, opt.tie_s)

@@ -143,7 +143,9 @@ class SolverOptions(Strict):
       shifted by the margin the problem's mesh loses against it at the optimum (up to
       ``element_shift_rounds`` times), then moves the NLP to the problem's mesh (at once
       when the coarse mesh cannot meet the shifted limits);
-    * the loop: at most ``max_rounds`` solves, each followed by a forward simulation;
+    * the loop: at most ``max_rounds`` solves, each followed by a forward simulation (a
+      coarse solve that cannot meet its shifted limits ends with no optimum to simulate
+      and is not counted: the loop moves to the problem's mesh);
       with several loading cases and ``case_continuation``, first the first case alone,
       then every case from its optimum (on the 1 km problem, full and empty belt: 329
       iterations from the strategies, far fewer from the loaded belt's optimum);
