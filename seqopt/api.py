@@ -24,7 +24,7 @@ methods that return matplotlib figures (:mod:`seqopt.report.figures`).
 
 The verbs are named so that none shadows a module of the package: ``static``,
 ``delays``, ``schedule``, ``simulate_schedule``, ``compare``, ``optimise_schedule``,
-``export_tables`` and ``push``, besides ``load_model``, ``load_problem`` and
+``optimise_estop``, ``export_tables`` and ``push``, besides ``load_model``, ``load_problem`` and
 ``load_schedule``.
 """
 
@@ -72,8 +72,9 @@ from seqopt.strategies import STRATEGIES, WaveDelay, make_schedule, wave_delays
 
 __all__ = [
     "load_model", "load_problem", "load_schedule", "static", "delays", "schedule",
-    "simulate_schedule", "compare", "optimise_schedule", "export_tables", "push",
-    "Statics", "Delays", "StartSchedule", "Simulation", "StrategyComparison", "Optimisation",
+    "simulate_schedule", "compare", "optimise_schedule", "optimise_estop", "export_tables",
+    "push", "Statics", "Delays", "StartSchedule", "Simulation", "StrategyComparison",
+    "Optimisation", "EstopOptimisation",
     "PlcTables", "PushResult", "objective_weights", "solver_options", "check_delays",
     "check_event_time", "check_parameter", "limit_blas_threads", "STRATEGIES", "EVENTS",
     "FORMATS", "SeqoptError", "InputError", "ComputationError",
@@ -1358,6 +1359,127 @@ def optimise_schedule(problem, elements: int | None = None, *, objective=None, s
         res = _optimise(loaded, elements, options=options, progress=progress, log=log,
                         scenarios=scenarios)
     return Optimisation(loaded, res, elements)
+
+
+class EstopOptimisation(_Document):
+    """An emergency stop's brake settings (``seqopt optimise`` on a problem with an
+    ``[estop]``): a verified optimum, or a design finding where no setting the optimiser
+    found meets the limits.
+
+    Attributes
+    ----------
+    problem : LoadedProblem
+        The problem as solved.
+    result : EstopResult
+        The optimiser's own result (:mod:`seqopt.optimise.estop`).
+    """
+
+    def __init__(self, problem: LoadedProblem, result):
+        self.problem = problem
+        self.result = result
+
+    def __repr__(self) -> str:
+        state = ("verified" if self.verified else "NOT verified") if self.feasible \
+            else "design finding"
+        return f"EstopOptimisation({self.problem.model.meta.name!r}: {state})"
+
+    @property
+    def feasible(self) -> bool:
+        """Whether some brake setting within the bounds meets every limit."""
+        return self.result.feasible
+
+    @property
+    def verified(self) -> bool:
+        """A feasible optimum whose forward runs break no limit."""
+        return self.result.verified
+
+    @property
+    def brakes(self) -> list[dict]:
+        """The chosen settings per braked drive: ``drive``, ``delay_s``, ``ramp_s``,
+        ``force_N``."""
+        return self.result.settings()
+
+    @property
+    def shortfalls(self) -> list[dict]:
+        """Where infeasible, by how much the closest setting misses each limit."""
+        return self.result.shortfalls
+
+    @property
+    def finding(self) -> str:
+        """The design finding in one line (empty where the limits are met)."""
+        return self.result.finding()
+
+    @property
+    def objective_value(self) -> float:
+        """Peak belt tension over the take-up's span tension at rest (NaN where
+        infeasible)."""
+        return self.result.objective_value
+
+    @property
+    def iterations(self) -> int:
+        return self.result.iterations
+
+    @property
+    def wall_time_s(self) -> float:
+        return self.result.wall_time_s
+
+    @property
+    def verification(self) -> dict:
+        """The forward runs' figures per loading case (:func:`seqopt.optimise.estop.estop_metrics`)."""
+        return self.result.verification
+
+    @property
+    def simulations(self) -> list[Simulation]:
+        """The forward runs of the chosen settings, one per loading case."""
+        return [Simulation(r, self.problem, "estop") for r in self.result.runs.values()]
+
+    def to_dict(self) -> dict:
+        """The ``estop.json`` object of ``seqopt optimise``."""
+        return self.result.as_dict()
+
+    def save(self, out_dir) -> list[Path]:
+        """Write ``estop.json`` into ``out_dir``; returns its path."""
+        return self.result.save(out_dir)
+
+
+def optimise_estop(problem, elements: int | None = None, *, blas_threads: int | None = 1,
+                   log=None) -> EstopOptimisation:
+    """Choose the braked drives' brake delay, ramp (and force) for an emergency stop: the
+    problem's ``[estop]``, by single shooting on exact Jacobians, checked by forward
+    simulation (:mod:`seqopt.optimise.estop`).
+
+    Parameters
+    ----------
+    problem : LoadedProblem, dict, str or path
+        A problem with an ``[estop]`` table (see :func:`load_problem`).
+    elements : int, optional
+        The mesh (default the problem's, else the model's).
+    blas_threads : int or None
+        BLAS threads during the solve (default 1, see :func:`limit_blas_threads`); None
+        leaves them as they are.
+    log : callable, optional
+        ``log(text)`` at every step.
+
+    Returns
+    -------
+    EstopOptimisation
+        Check :attr:`EstopOptimisation.feasible` (False: a design finding, not a failure)
+        and :attr:`EstopOptimisation.verified`.
+
+    Raises
+    ------
+    InputError
+        When the problem has no ``[estop]``, or names a drive it lacks.
+    """
+    from seqopt.optimise.estop import optimise_estop as _optimise_estop
+
+    _checked_numbers(elements=elements)
+    loaded = load_problem(problem)
+    if loaded.problem.estop is None:
+        raise InputError(loaded.source, "estop", "the problem has no [estop] table")
+    with limit_blas_threads(blas_threads):
+        res = _optimise_estop(loaded, elements, log=log)
+    return EstopOptimisation(loaded, res)
 
 
 # ------------------------------------------------------------------------------ export

@@ -419,13 +419,13 @@ its bounds can meet (a design finding, written to estop.json)."""
 def _cmd_optimise_estop(args, problem) -> int:
     """``seqopt optimise`` on an [estop] problem: the brakes' timing and force
     (:mod:`seqopt.optimise.estop`); exit 0 verified, 3 not verified, 4 a design finding."""
+    from seqopt import api
     from seqopt.errors import ComputationError
     from seqopt.io import cannot_write
-    from seqopt.optimise.estop import optimise_estop
 
     _check_memory(args, problem.model, args.elements or problem.problem.elements, "optimise")
-    res = optimise_estop(problem, args.elements,
-                         log=None if args.quiet else (lambda m: print(m, file=sys.stderr)))
+    res = api.optimise_estop(problem, args.elements, log=None if args.quiet else (
+        lambda m: print(m, file=sys.stderr))).result
     try:
         res.save(args.out)
     except OSError as exc:

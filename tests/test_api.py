@@ -335,3 +335,57 @@ def test_cli_and_api_give_the_same_optimum(optimised, tmp_path):
     met = json.loads((tmp_path / "o" / "metrics.json").read_text())
     assert met["verification"] == opt.verification
     assert met["belt"] == opt.to_dict()["belt"]
+
+
+# ------------------------------------------------------------------ emergency stops
+DOWNHILL = Path(__file__).resolve().parents[1] / "models" / "example_downhill_regenerative.toml"
+ESTOP = {
+    "model": str(DOWNHILL), "loading": ["full"], "elements": 12,
+    "start": {"duration_s": 40.0, "speed_m_s": 4.0},
+    "limits": {"traction_utilisation": 1.0, "takeup_margin_m": 0.2,
+               "min_tension_N": 5000.0, "max_tension_N": 360000.0},
+    "estop": {"max_stopping_distance_m": 40.0, "running_s": 4.0, "horizon_s": 20.0,
+              "max_speed_m_s": 4.4, "sample_dt_s": 0.25,
+              "brakes": [{"drive": "tail", "delay_s": [0.1, 2.0], "ramp_s": [0.2, 6.0],
+                          "force_N": [60000.0, 250000.0]}]},
+}
+
+
+def test_optimise_estop_attributes_document_and_cli(tmp_path):
+    """The e-stop verb from a dict: its attributes agree with its document, the forward
+    runs are simulations of the e-stop, and the command line writes the same settings."""
+    res = seqopt.optimise_estop(ESTOP)
+    assert res.feasible and res.verified
+    doc = json.loads(res.to_json())
+    assert doc["kind"] == "estop" and doc["brakes"] == res.brakes
+    (tail,) = res.brakes
+    assert tail["drive"] == "tail" and 60000.0 - 1 <= tail["force_N"] <= 250000.0 + 1
+    assert res.finding == "" and not res.shortfalls and res.iterations > 0
+    (sim,) = res.simulations
+    assert sim.event == "estop" and sim.loading == "full"
+    assert [p.name for p in res.save(tmp_path / "api")] == ["estop.json"]
+    path = tmp_path / "estop.toml"
+    path.write_text("\n".join(_toml_lines(ESTOP)))
+    cli("optimise", path, "--out", tmp_path / "cli", "--quiet")
+    assert json.loads((tmp_path / "cli" / "estop.json").read_text())["brakes"] == res.brakes
+
+
+def test_optimise_estop_needs_an_estop_table():
+    with pytest.raises(InputError) as err:
+        seqopt.optimise_estop(PROBLEM)
+    assert "\n" not in str(err.value) and "estop" in str(err.value)
+
+
+def _toml_lines(data: dict, prefix: str = "") -> list[str]:
+    """A TOML document of ``data`` (tables, arrays of tables, numbers, strings, lists)."""
+    plain = {k: v for k, v in data.items() if not isinstance(v, dict)
+             and not (isinstance(v, list) and v and isinstance(v[0], dict))}
+    lines = [f"{k} = {json.dumps(v)}" for k, v in plain.items()]
+    for k, v in data.items():
+        name = f"{prefix}{k}"
+        if isinstance(v, dict):
+            lines += ["", f"[{name}]"] + _toml_lines(v, f"{name}.")
+        elif isinstance(v, list) and v and isinstance(v[0], dict):
+            for item in v:
+                lines += ["", f"[[{name}]]"] + _toml_lines(item, f"{name}.")
+    return lines

@@ -1,19 +1,18 @@
-"""Emergency stops: the brakes' timing (and force) chosen by IPOPT, checked by simulation.
+"""Emergency stops: the brakes' timing (and force) chosen on exact Jacobians, checked by simulation.
 
 An ``[estop]`` problem (:mod:`seqopt.schema.estop`) fixes everything but the braked
 drives' brake delay after the power failure, their force ramp and, where asked, their
-force: a handful of numbers, against a belt of a few hundred states. The NLP is
+force: a handful of numbers, against a belt of a few hundred states. The optimisation is
 therefore single shooting on those numbers. For each loading case the belt is brought
 to speed once (the problem's reference start, :func:`seqopt.simulate.integrate`), and
 from the state at the power failure CVODES integrates the model's one right-hand side
 (:meth:`seqopt.model.dynamics.BeltDynamics.rhs`, with the brake law of
 :mod:`seqopt.physics.brake` on symbolic brake parameters) over the horizon; CasADi
-differentiates the integrator by forward sensitivities, so IPOPT gets the exact
-Jacobian of every limit row at every output instant with respect to the brake
-parameters (the Hessian is IPOPT's limited-memory approximation). Direct collocation
-(:mod:`seqopt.optimise.transcription`) would carry every state at every point as a
-decision variable (tens of thousands) for these few parameters, and its mesh is laid on
-the drives' profile breakpoints, which a powerless stop does not have.
+differentiates the integrator by forward sensitivities, so every limit row at every
+output instant comes with its exact Jacobian with respect to the brake parameters.
+Direct collocation (:mod:`seqopt.optimise.transcription`) would carry every state at
+every point as a decision variable (tens of thousands) for these few parameters, and its
+mesh is laid on the drives' profile breakpoints, which a powerless stop does not have.
 
 Rows, at instants ``sample_dt_s`` apart over the horizon, every loading case:
 
@@ -25,19 +24,31 @@ Rows, at instants ``sample_dt_s`` apart over the horizon, every loading case:
   most ``max_stopping_distance_m``; rest: every node slower than ``rest_speed_m_s`` at the
   end of the horizon.
 
-Two phases. The first minimises the shortfall, from the model's own brake settings (held
-inside the bounds) and, where that leaves one, again from the middle of the bounds (IPOPT
-is a local method and the shortfall is not convex): one slack per limit (and, per drive,
-direction or node group as :func:`seqopt.limits.check_limits` reports them) in units of
-its size. Where its optimum leaves a slack above zero no brake setting within the
-bounds meets that limit: the result is a design finding naming the limits and by how
-much the closest setting breaks them (forward-simulated), not a solver failure. Else the
-second phase minimises the peak belt tension after the failure (over the take-up's span
-tension at rest, as the start's ``peak_tension`` term) with the rows hard, from the first
-phase's point. Every result is simulated forward by
-:func:`seqopt.simulate.simulate` (``event="estop"``) on the model with the chosen brake
-settings written into it, and checked with :func:`seqopt.limits.check_limits` and the
-e-stop's own rows (:func:`estop_violations`).
+The solver is a trust-region sequential linear programme (:func:`_slp`): at each
+iterate the rows and their Jacobians (one integration with sensitivities per case)
+linearise the merit, HiGHS (:func:`scipy.optimize.linprog`) solves the linear programme
+in a box trust region, and a trial point is integrated without sensitivities and taken
+when the merit falls by at least a tenth of the predicted fall. Each limit group's worst
+row makes the merit piecewise smooth with a kink wherever its worst row changes; the
+linear programme carries those kinks exactly (every row that can become the worst
+within the trust region). The limit groups are one per limit (and, per drive, direction or node group as
+:func:`seqopt.limits.check_limits` reports them), in units of the limit's size.
+
+Two phases. The first minimises the shortfall, the sum over the groups of how far the
+worst row of each is broken. The shortfall is not convex (sharp tension waves sampled
+at fixed instants give it many local minima), so it runs from the model's own
+settings, then from the middle of the bounds, then from the ``estop.starts`` points with
+the least shortfall among ``estop.samples`` points of a Halton sequence over the bounds
+(values only), and stops at the first run that meets every limit. Where the best leaves a
+shortfall, no brake setting within the bounds that the runs found meets that limit: the
+result is a design finding naming the limits and by how much the closest setting breaks
+them (forward-simulated), not a solver failure. Else the second phase minimises the peak
+belt tension after the failure (over the take-up's span tension at rest, as the start's
+``peak_tension`` term) plus ``estop.elastic_weight`` times the shortfall, from the first
+phase's point. Every result is simulated forward by :func:`seqopt.simulate.simulate`
+(``event="estop"``) on the model with the chosen brake settings written into it, and
+checked with :func:`seqopt.limits.check_limits` and the e-stop's own rows
+(:func:`estop_violations`).
 """
 
 from __future__ import annotations
@@ -257,7 +268,7 @@ class EstopResult:
         if self.feasible:
             state = "verification " + ("passed" if self.verified else "FAILED")
             lines = [f"e-stop of {head}: objective {self.objective_value:.5g}, "
-                     f"{self.iterations} IPOPT iterations, {self.wall_time_s:.1f} s; {state}"]
+                     f"{self.iterations} iterations, {self.wall_time_s:.1f} s; {state}"]
         else:
             lines = [f"DESIGN FINDING for the e-stop of {head}: {self.finding()}"]
         for b in self.settings():
@@ -319,42 +330,171 @@ def _rows_of_case(case: _Case, sig: Signals, X, tau_s, spec, speed_m_s, ca):
     return out
 
 
-def _screened(values: np.ndarray, screen: float, keep: int) -> np.ndarray:
-    """Indices of the rows that matter near a point: those within ``screen`` (in units of
-    their size) of being broken, and at least the ``keep`` tightest."""
-    near = np.flatnonzero(values < screen)
-    tight = np.argsort(values)[:keep]
-    return np.union1d(near, tight).astype(int)
+class _Rows:
+    """Every limit group's rows and the peak rows as functions of the scaled decisions
+    ``w``: values alone (one integration per loading case), or values with their exact
+    Jacobian (the integration with its forward sensitivities). The last point of each
+    kind is kept, so that no point is integrated twice for the same thing."""
+
+    def __init__(self, ca, w, rows, peak_rows):
+        allrows = ca.vertcat(*rows, peak_rows)
+        self._cuts = np.cumsum([0] + [r.shape[0] for r in rows] + [peak_rows.shape[0]])
+        self._values = ca.Function("estop_rows", [w], [allrows])
+        self._jacobian = ca.Function("estop_rows_jac", [w], [allrows, ca.jacobian(allrows, w)])
+        self._last_values = (None, None)
+        self._last_jacobian = (None, None)
+
+    def _split(self, a):
+        parts = [a[self._cuts[i]:self._cuts[i + 1]] for i in range(len(self._cuts) - 1)]
+        return parts[:-1], parts[-1]
+
+    def values(self, wv):
+        """(rows of each group, peak rows) at ``wv``."""
+        key = np.asarray(wv, float).tobytes()
+        if self._last_jacobian[0] == key:
+            return self._last_jacobian[1][0]
+        if self._last_values[0] != key:
+            self._last_values = (key, self._split(np.array(self._values(wv)).ravel()))
+        return self._last_values[1]
+
+    def jacobian(self, wv):
+        """((rows of each group, peak rows), (the groups' Jacobians, the peak rows'))."""
+        key = np.asarray(wv, float).tobytes()
+        if self._last_jacobian[0] != key:
+            val, jac = self._jacobian(wv)
+            self._last_jacobian = (key, (self._split(np.array(val).ravel()),
+                                         self._split(np.array(jac.full()))))
+        return self._last_jacobian[1]
 
 
-def _solve(ca, x, f, g_rows, x0, lbx, ubx, options, stage):
-    """IPOPT on ``f`` subject to ``g_rows >= 0``; returns (x, f, iterations, converged).
-
-    The rows come from an adaptive integrator, so near the optimum their values carry its
-    noise; a solve that ends without IPOPT's convergence (in restoration, say) returns its
-    last point with ``converged`` False, for the caller to check against every row."""
-    solver = ca.nlpsol(f"estop_{stage}", "ipopt", {"x": x, "f": f, "g": g_rows}, options)
-    res = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=0.0, ubg=np.inf)
-    st = solver.stats()
-    ok = st["success"] or st["return_status"] == "Solved_To_Acceptable_Level"
-    if not ok and st["return_status"] not in ("Infeasible_Problem_Detected",
-                                              "Restoration_Failed", "Maximum_Iterations_Exceeded",
-                                              "Search_Direction_Becomes_Too_Small"):
-        raise ComputationError(f"IPOPT did not converge on the e-stop's {stage} "
-                               f"({st['return_status']}, {st['iter_count']} iterations)")
-    return np.array(res["x"]).ravel(), float(res["f"]), int(st["iter_count"]), ok
+def _merit(rows, peak, backoff, weight, with_peak):
+    """The merit: the peak row's value (``with_peak``) plus ``weight`` times the sum of
+    every group's shortfall (its worst row below zero, rows held ``backoff`` inside)."""
+    short = np.array([max(-(float(r.min()) - backoff[i]), 0.0) for i, r in enumerate(rows)])
+    return (float(peak.max()) if with_peak else 0.0) + weight * float(short.sum()), short
 
 
-def optimise_estop(problem: LoadedProblem, elements: int | None = None, log=None, screen: float = 0.3, keep_rows: int = 5,
-                   max_rounds: int = 6) -> EstopResult:
+def _slp_step(rows, jrows, peak, jpeak, backoff, weight, with_peak, w, free, radius):
+    """The trust region's linear programme at ``w`` (HiGHS): the step ``d`` within
+    ``radius`` and the bounds [0, 1] that minimises the linearised merit; rows whose
+    linearisation cannot reach their bound (or the peak) within the trust region are left
+    out, which does not change the programme's solution. Returns (d, model merit)."""
+    from scipy.optimize import linprog
+    from scipy.sparse import bmat, csr_matrix, hstack
+
+    nw = len(w)
+    ng = len(rows)
+    nz = 1 if with_peak else 0
+    lo = np.where(free > 0, np.maximum(-radius, -w), 0.0)
+    hi = np.where(free > 0, np.minimum(radius, 1.0 - w), 0.0)
+    reach = np.maximum(np.abs(lo), np.abs(hi))
+    blocks, rhs = [], []
+    for i, (r, J) in enumerate(zip(rows, jrows)):
+        c = r - backoff[i]
+        keep = np.flatnonzero(c - np.abs(J) @ reach < 0.0)
+        if not keep.size:
+            continue
+        e = np.zeros((keep.size, ng))
+        e[:, i] = -1.0
+        blocks.append(hstack([csr_matrix(-J[keep]), csr_matrix((keep.size, nz)), csr_matrix(e)]))
+        rhs.append(c[keep])
+    if with_peak:
+        spread = np.abs(jpeak) @ reach
+        keep = np.flatnonzero(peak + spread >= float(np.max(peak - spread)))
+        blocks.append(hstack([csr_matrix(jpeak[keep]), csr_matrix(-np.ones((keep.size, 1))),
+                              csr_matrix((keep.size, ng))]))
+        rhs.append(-peak[keep])
+    cost = np.r_[np.zeros(nw), np.ones(nz), np.full(ng, weight)]
+    bounds = list(zip(lo, hi)) + [(None, None)] * nz + [(0.0, None)] * ng
+    A = bmat([[b] for b in blocks]).tocsr() if blocks else None
+    res = linprog(cost, A_ub=A, b_ub=np.concatenate(rhs) if rhs else None, bounds=bounds,
+                  method="highs")
+    if res.status != 0:
+        raise ComputationError(f"the e-stop's trust-region linear programme failed "
+                               f"({res.message})")
+    return res.x[:nw], float(res.fun)
+
+
+def _slp(evaluate: _Rows, w0, free, backoff, spec, with_peak, stage, say):
+    """A trust-region sequential linear programme on the exact Jacobians: from ``w0``,
+    minimise the merit (:func:`_merit`: the shortfall, or with ``with_peak`` the peak
+    plus ``spec.elastic_weight`` times the shortfall). Each iteration solves the linear
+    programme of :func:`_slp_step` at the current point, integrates the trial point once
+    (values only) and takes it when the merit falls by at least a tenth of the predicted
+    fall; the trust region (``spec.trust_radius_percent`` of each bound's span to begin)
+    doubles after a good full step and halves after a poor or rejected one. It stops
+    when the predicted fall is below ``spec.tol``, the trust region below
+    ``spec.min_step_percent`` or after ``spec.max_iter`` iterations. Returns (w, group
+    shortfalls, iterations)."""
+    weight = spec.elastic_weight if with_peak else 1.0
+    radius = spec.trust_radius_percent / 100.0
+    min_radius = spec.min_step_percent / 100.0
+    w = np.clip(np.asarray(w0, float), 0.0, 1.0) * free
+    (rows, peak), (jrows, jpeak) = evaluate.jacobian(w)
+    merit, short = _merit(rows, peak, backoff, weight, with_peak)
+    it = 0
+    reason = "iteration limit"
+    while it < spec.max_iter:
+        it += 1
+        d, model = _slp_step(rows, jrows, peak, jpeak, backoff, weight, with_peak, w, free,
+                             radius)
+        predicted = merit - model
+        if predicted <= spec.tol:
+            reason = "no predicted decrease"
+            break
+        trial = np.clip(w + d, 0.0, 1.0) * free
+        t_rows, t_peak = evaluate.values(trial)
+        t_merit, t_short = _merit(t_rows, t_peak, backoff, weight, with_peak)
+        ratio = (merit - t_merit) / predicted
+        step = float(np.max(np.abs(d)))
+        if ratio >= 0.1:
+            w, merit, short = trial, t_merit, t_short
+            (rows, peak), (jrows, jpeak) = evaluate.jacobian(w)
+            if ratio >= 0.75 and step >= 0.99 * radius:
+                radius = min(2.0 * radius, 1.0)
+            elif ratio < 0.25:
+                radius = 0.5 * step
+        else:
+            radius = 0.5 * step
+        if radius < min_radius:
+            reason = "trust region below its least"
+            break
+    say(f"e-stop {stage}: merit {merit:.5g} (shortfall {short.sum():.3g}) after {it} "
+        f"iterations ({reason})")
+    return w, short, it
+
+
+def _starts(evaluate: _Rows, w_model, free, backoff, spec, say):
+    """The first phase's starting points, in order (a generator, so that the samples are
+    evaluated only when the first two runs leave a shortfall): the model's own settings
+    (held inside the bounds), the middle of the bounds, and of ``spec.samples`` points of
+    a Halton sequence over the free decisions the ``spec.starts`` with the least
+    shortfall (values only, one integration each)."""
+    from scipy.stats import qmc
+
+    yield w_model
+    yield 0.5 * free
+    idx = np.flatnonzero(free > 0)
+    if not (spec.samples and spec.starts and idx.size):
+        return
+    samples = []
+    for q in qmc.Halton(idx.size, scramble=False).random(spec.samples):
+        w = np.zeros_like(free)
+        w[idx] = q
+        samples.append(w)
+    short = [_merit(*evaluate.values(w), backoff, 1.0, False)[0] for w in samples]
+    order = np.argsort(short, kind="stable")[:spec.starts]
+    say(f"e-stop: {len(samples)} sampled settings, shortfalls {min(short):.3g} to "
+        f"{max(short):.3g}; the first phase runs from the {len(order)} least")
+    for i in order:
+        yield samples[i]
+
+
+def optimise_estop(problem: LoadedProblem, elements: int | None = None, log=None
+                   ) -> EstopResult:
     """Choose the braked drives' brake delay, ramp (and force) for the problem's
     ``[estop]`` (see the module docstring); the result is verified by forward simulation,
-    or, where no setting meets the limits, is a design finding.
-
-    The NLP carries, of each limit's rows, those within ``screen`` of their size of being
-    broken (at least the ``keep_rows`` tightest) at its starting point; the rows are
-    evaluated in full at each solution, and a solution that breaks a row left out is
-    solved again with it (at most ``max_rounds`` solves per phase)."""
+    or, where no setting meets the limits, is a design finding."""
     import casadi as ca
 
     t_wall = time.perf_counter()
@@ -399,57 +539,11 @@ def optimise_estop(problem: LoadedProblem, elements: int | None = None, log=None
         peaks.append(ca.vec(tension) / Tr)
 
     names = list(groups)
-    rows = [ca.vertcat(*groups[n][2]) for n in names]
-    peak_rows = ca.vertcat(*peaks)
-    evaluate = ca.Function("estop_rows", [w], [*rows, peak_rows])
-
-    def values_at(wv):
-        """Every limit's rows and the peak rows at the scaled decisions ``wv``."""
-        vals = [np.array(r).ravel() for r in evaluate(wv)]
-        return vals[:len(names)], vals[-1]
-
-    ipopt = {"ipopt.hessian_approximation": "limited-memory", "ipopt.print_level": 0,
-             "print_time": False, "ipopt.max_iter": solver.max_iter, "ipopt.tol": solver.tol,
-             "ipopt.acceptable_tol": solver.acceptable_tol,
-             "ipopt.linear_solver": solver.linear_solver, "ipopt.sb": "yes",
-             "ipopt.acceptable_iter": 5}
+    evaluate = _Rows(ca, w, [ca.vertcat(*groups[n][2]) for n in names], ca.vertcat(*peaks))
     iterations = 0
 
-    s = ca.MX.sym("s", len(names))
-
-    def shortfall_phase(wv, backoff):
-        """Phase 1 (with the rows backed off): the least shortfall, one slack per limit."""
-        nonlocal iterations
-        row_vals, _pk = values_at(wv)
-        shifted = [v - backoff[i] for i, v in enumerate(row_vals)]
-        sv = np.array([max(-v.min(), 0.0) for v in shifted]) + 1e-3
-        chosen = [_screened(v, screen, keep_rows) for v in shifted]
-        for rnd in range(max_rounds):
-            g1 = ca.vertcat(*[rows[i][list(map(int, idx))] - backoff[i] + s[i]
-                              for i, idx in enumerate(chosen)])
-            x1, _f, it, _ok = _solve(ca, ca.vertcat(w, s), ca.sum1(s), g1, np.r_[wv, sv],
-                                     np.zeros(nw + len(names)),
-                                     np.r_[free, np.full(len(names), np.inf)], ipopt,
-                                     "shortfall")
-            iterations += it
-            wv, sv = x1[:nw], np.maximum(x1[nw:], 0.0)
-            row_vals, _pk = values_at(wv)
-            shifted = [v - backoff[i] for i, v in enumerate(row_vals)]
-            broken = [np.flatnonzero(v + sv[i] < -1e-6) for i, v in enumerate(shifted)]
-            missing = sum(len(np.setdiff1d(br, ch)) for br, ch in zip(broken, chosen))
-            say(f"e-stop shortfall, solve {rnd + 1}: {sv.sum():.3g} in {it} iterations, "
-                f"{sum(len(c) for c in chosen)} rows, {missing} rows left out broken")
-            if not missing:
-                break
-            chosen = [np.union1d(ch, _screened(v + sv[i], screen, keep_rows)).astype(int)
-                      for i, (ch, v) in enumerate(zip(chosen, shifted))]
-        tight = sorted((float(v.min()), n) for v, n in zip(shifted, names))[:3]
-        say("e-stop: tightest limits " + ", ".join(f"{n} {m:.3g}" for m, n in tight)
-            + " (margins in units of their sizes)")
-        return wv, sv
-
     def feasible_at(wv, backoff):
-        row_vals, _pk = values_at(wv)
+        row_vals, _pk = evaluate.values(wv)
         return all(float(v.min()) - backoff[i] >= -1e-6 for i, v in enumerate(row_vals))
 
     # phase 1 from the model's own settings (held inside the bounds)
@@ -458,8 +552,9 @@ def optimise_estop(problem: LoadedProblem, elements: int | None = None, log=None
                              for v in variables for row in [brake_settings(problem, [], [])[v.k]]])
     w_model = np.clip((model_values - lo) / np.where(span > 0, span, 1.0), 0.0, 1.0) * free
     best = None
-    for start in (w_model, 0.5 * free):  # the shortfall is not convex: a second start
-        wv, sv = shortfall_phase(start, backoff)
+    for start in _starts(evaluate, w_model, free, backoff, spec, say):
+        wv, sv, it = _slp(evaluate, start, free, backoff, spec, False, "shortfall", say)
+        iterations += it
         if best is None or sv.sum() < best[1].sum():
             best = (wv, sv)
         if best[1].max() <= PHASE1_TOLERANCE:
@@ -474,14 +569,13 @@ def optimise_estop(problem: LoadedProblem, elements: int | None = None, log=None
     verification, violations, runs = verify_estop(problem, variables, values, elements,
                                                   tolerance=solver.limit_tolerance)
     if feasible:
-        # phase 2: the objective with the rows hard, from the first phase's point; a
-        # limit the forward run breaks between the NLP's instants is solved again with
-        # its rows backed off by what the run lost (at most solver.max_rounds solves)
-        z = ca.MX.sym("z")  # epigraph of the peak tension
-        objective = z
+        # phase 2: the peak with the rows held, from the first phase's point; a limit the
+        # forward run breaks between the NLP's instants is solved again with its rows
+        # backed off by what the run lost (at most solver.max_rounds solves)
         for verify_round in range(solver.max_rounds):
             if not feasible_at(wv, backoff):
-                wv, sv = shortfall_phase(wv, backoff)
+                wv, sv, it = _slp(evaluate, wv, free, backoff, spec, False, "shortfall", say)
+                iterations += it
                 if sv.max() > PHASE1_TOLERANCE:
                     # backed off by what the forward runs lost, the limits cannot all be
                     # met: the finding is the last forward runs' excess
@@ -492,11 +586,14 @@ def optimise_estop(problem: LoadedProblem, elements: int | None = None, log=None
                         "the limits")
                     wv = (values - lo) / np.where(span > 0, span, 1.0)
                     break
-            wv, iters = _objective_phase(ca, values_at, rows, peak_rows, backoff,
-                                         w, z, objective, wv, nw, free, ipopt, screen,
-                                         keep_rows, max_rounds, say)
-            iterations += iters
-            _rv, pk = values_at(wv)
+            w2, sv2, it = _slp(evaluate, wv, free, backoff, spec, True, "objective", say)
+            iterations += it
+            if sv2.max() <= PHASE1_TOLERANCE:
+                wv = w2
+            else:
+                say("e-stop objective: the last point breaks a limit; the first phase's "
+                    "point stands")
+            _rv, pk = evaluate.values(wv)
             objective_value = float(pk.max())
             values = lo + span * np.clip(wv, 0.0, 1.0)
             verification, violations, runs = verify_estop(problem, variables, values, elements,
@@ -525,44 +622,6 @@ def _group_of(v: Violation) -> str:
     if v.limit in ("max_tension", "min_tension", "overspeed", "stopping_distance", "rest"):
         return v.limit
     return f"{v.limit} at {v.where}"
-
-
-def _objective_phase(ca, values_at, rows, peak_rows, backoff, w, z, objective,
-                     wv, nw, free, ipopt, screen, keep_rows, max_rounds, say):
-    """The second phase's solves on screened rows (see :func:`optimise_estop`), each row
-    of limit i kept ``backoff[i]`` (in units of its size) inside its bound; returns the
-    scaled decisions and the iterations."""
-    iterations = 0
-    row_vals, pk = values_at(wv)
-    shifted = [v - backoff[i] for i, v in enumerate(row_vals)]
-    chosen = [_screened(v, screen, keep_rows) for v in shifted]
-    pk_idx = _screened(pk.max() - pk, screen, keep_rows)
-    for rnd in range(max_rounds):
-        g2 = ca.vertcat(*[rows[i][list(map(int, idx))] - backoff[i]
-                          for i, idx in enumerate(chosen)],
-                        z - peak_rows[list(map(int, pk_idx))])
-        x2, f, it, ok = _solve(ca, ca.vertcat(w, z), objective, g2, np.r_[wv, pk.max()],
-                               np.r_[np.zeros(nw), -np.inf], np.r_[free, np.inf], ipopt,
-                               "objective")
-        iterations += it
-        row_vals, pk_new = values_at(x2[:nw])
-        shifted = [v - backoff[i] for i, v in enumerate(row_vals)]
-        if not ok and min(float(v.min()) for v in shifted) < -1e-6:
-            say(f"e-stop objective, solve {rnd + 1}: IPOPT ended at an infeasible point after "
-                f"{it} iterations; the last feasible point stands")
-            break
-        wv, zv, pk = x2[:nw], x2[nw], pk_new
-        broken = [np.setdiff1d(np.flatnonzero(v < -1e-6), ch) for v, ch in zip(shifted, chosen)]
-        above = np.setdiff1d(np.flatnonzero(pk > zv + 1e-6), pk_idx).size
-        missing = sum(len(x) for x in broken) + above
-        say(f"e-stop objective, solve {rnd + 1}: {f:.5g} in {it} iterations, {missing} rows "
-            f"left out broken")
-        if not missing:
-            break
-        chosen = [np.union1d(ch, _screened(v, screen, keep_rows)).astype(int)
-                  for ch, v in zip(chosen, shifted)]
-        pk_idx = np.union1d(pk_idx, _screened(pk.max() - pk, screen, keep_rows)).astype(int)
-    return wv, iterations
 
 
 # ------------------------------------------------------------------------ verification

@@ -96,6 +96,28 @@ class EstopSpec(Strict):
                                    "(where a released drive surges).")] = 2.0
     brakes: Annotated[list[BrakeBounds], Field(min_length=1, max_length=100,
                                                description="The braked drives' bounds.")]
+    trust_radius_percent: Annotated[float, Field(
+        gt=0, le=100.0, description="The optimiser's first trust region, per cent of each "
+                                    "bound's span.")] = 20.0
+    min_step_percent: Annotated[float, Field(
+        gt=0, le=10.0, description="The optimiser stops when its trust region is smaller "
+                                   "than this, per cent of each bound's span.")] = 0.1
+    tol: Annotated[float, Field(gt=0, le=1.0, description="The optimiser stops when the "
+                                "linearised merit falls by less than this (in units of the "
+                                "limits' sizes).")] = 1e-4
+    max_iter: Annotated[int, Field(ge=1, le=10000, description="Most iterations of one "
+                                   "optimiser run.")] = 200
+    samples: Annotated[int, Field(ge=0, le=10000, description="Quasi-random brake "
+                                  "settings (a Halton sequence) whose shortfall is "
+                                  "evaluated to choose the optimiser's further starts.")] = 64
+    starts: Annotated[int, Field(ge=0, le=100, description="Optimiser runs of the first "
+                                 "phase from the sampled settings with the least "
+                                 "shortfall, after the runs from the model's settings and "
+                                 "from the middle of the bounds.")] = 2
+    elastic_weight: Annotated[float, Field(
+        gt=0, le=1e6, description="Price of a limit's shortfall (per unit of its size) "
+                                  "against the peak tension while the peak is "
+                                  "minimised.")] = 100.0
 
     @model_validator(mode="after")
     def _distinct(self):
