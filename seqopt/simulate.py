@@ -422,7 +422,7 @@ def simulate(model: ConveyorModel, schedule: Schedule, loading: str = "empty",
     A start schedule begins at rest, and a stop (``event="stop"``) plays the start
     mirrored after it. A stop schedule (``kind`` stop, event ``stop``) begins in the
     steady running state at its speed (:func:`running_state`) with the stop command at
-    t = 0, and ``settle_s`` after its end Ts."""
+    t = 0 (so it takes no ``at_s``), and ``settle_s`` after its end Ts."""
     t_wall = time.perf_counter()
     if schedule.kind == "stop" and event != "stop":
         raise InputError("", "kind", f"a 'stop' schedule runs as event 'stop' (from steady "
@@ -436,6 +436,10 @@ def simulate(model: ConveyorModel, schedule: Schedule, loading: str = "empty",
     dyn = compiled.dyn
     y0 = None
     if schedule.kind == "stop":
+        if at_s is not None:
+            raise InputError("", "at", "a 'stop' schedule's stop command is at t = 0 (it "
+                                       "begins in steady running); a stop at a chosen time "
+                                       "follows a start schedule")
         Ts = schedule.duration_s
         t_end, t_stop, t_fail, start_end = Ts + settle_s, 0.0, None, Ts
         y0 = running_state(compiled, schedule.drives[0].speed_m_s)

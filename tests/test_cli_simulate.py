@@ -67,3 +67,36 @@ def test_delays_json():
     assert [(x["from"], x["to"]) for x in d] == [("D1", "D2"), ("D2", "D3"), ("D3", "D4"),
                                                  ("D4", "D5"), ("D5", "D1")]
     assert all(x["travel_time_s"] > 0 and x["wave_speed_m_s"] > 100 for x in d)
+
+
+def test_a_stop_is_commanded_at_the_given_time(tmp_path):
+    """--event stop --at S: the drives' references hold the running speed until S and
+    fall from it after; the run lasts the stop's duration and the settle after S."""
+    starts = {}
+    for at in (12.0, 15.0):
+        out = tmp_path / f"at{at:g}"
+        run("simulate", "robinson2016_site_64m", "--event", "stop", "--at", str(at),
+            "--settle-s", "2", "--elements", "32", "--out", str(out), "--quiet")
+        ts = np.load(out / "timeseries.npz")
+        t, ref = ts["t_s"], ts["drive_reference_speed_m_s"][:, 0]
+        met = json.loads((out / "metrics.json").read_text())
+        assert met["simulated_time_s"] == pytest.approx(at + met["start_duration_s"] + 2.0)
+        running = ref[(t > met["start_duration_s"]) & (t <= at)]
+        assert running.size and np.allclose(running, running[0])
+        after = np.flatnonzero((t > at) & (ref < running[0] * (1 - 1e-6)))
+        starts[at] = t[after[0]]
+        assert at < starts[at] < at + 0.5
+    assert starts[15.0] - starts[12.0] == pytest.approx(3.0, abs=0.05)
+
+
+def test_a_stop_schedule_takes_no_stop_time(tmp_path):
+    start = json.loads(run("schedule", "robinson2016_site_64m", "--strategy", "concurrent",
+                           "--json").stdout)
+    stop = tmp_path / "stop.json"
+    stop.write_text(json.dumps({**start, "kind": "stop"}))
+    out = tmp_path / "o"
+    r = run("simulate", "robinson2016_site_64m", "--schedule", str(stop), "--event", "stop",
+            "--at", "3", "--out", str(out), check=False)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "at" in r.stderr and "t = 0" in r.stderr
+    assert not out.exists()
