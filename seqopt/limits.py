@@ -56,7 +56,6 @@ from seqopt.physics import profiles
 from seqopt.physics import traction as tr
 from seqopt.physics.belt import sag_limited_tension_N
 from seqopt.schema.problem import LoadedProblem
-from seqopt.statics import steady_tensions
 
 
 @dataclass(frozen=True)
@@ -136,7 +135,7 @@ def min_tension_on_mesh_N(problem: LoadedProblem, mesh) -> np.ndarray:
 def running_traction_N(mesh) -> np.ndarray:
     """Each drive's traction in steady running at full speed (the statics), N, running
     order: what the reversal limit is a fraction of."""
-    return np.array([d.traction_N for d in steady_tensions(mesh).drives])
+    return np.array([d.traction_N for d in mesh.steady_state.drives])
 
 
 def _column(values) -> np.ndarray:
