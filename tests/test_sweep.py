@@ -236,6 +236,37 @@ def test_a_point_checks_its_limits_on_the_limits_it_built_for_its_margins():
     assert counts[0] > 0 and counts[1] == 0
 
 
+def test_a_point_measures_a_windowed_limit_where_check_limits_does():
+    """A limit that holds at standstill only (a brake's holding force) has the margin the
+    limit check sees: a limit reported broken has a margin below -tolerance, and one
+    with a margin below it is reported, on a stop whose braking drives pull above their
+    brakes' force while the belt still moves."""
+    from seqopt.limits import check_limits, path_limits, signals_of_run
+    from seqopt.schema.problem import LoadedProblem, load_problem
+    from seqopt.simulate import simulate
+    from seqopt.sweep.worker import limit_margins
+
+    base = load_problem("example_downhill_regenerative_stop")
+    # brakes of 0.6 times the model's: above what holds the loaded belt at rest, below
+    # what the braking drives pull while it slows down
+    drives = [d.model_copy(update={"brake_force_N": 0.6 * d.brake_force_N})
+              for d in base.model.drives]
+    lp = LoadedProblem(base.problem, base.model.model_copy(update={"drives": drives}),
+                       base.source)
+    sched = lp.reference_schedule()
+    tol = lp.problem.solver.limit_tolerance
+    windowed = 0
+    for case in lp.problem.loading:
+        r = simulate(lp.model, sched, case, event=sched.kind, elements=12,
+                     settle_s=lp.problem.decision.settle_s)
+        limits, sig = path_limits(lp, r.mesh), signals_of_run(r)
+        windowed += sum(pl.window != "all" for pl in limits)
+        margins = limit_margins(limits, sig, r.t_s, r.start_end_s)
+        broken = {v.limit for v in check_limits(lp, r, tol)}
+        assert broken == {name for name, m in margins.items() if m < -tol}, (case, margins)
+    assert windowed > 0
+
+
 # ------------------------------------------------------------------- on the cluster
 @pytest.fixture(scope="module")
 def smoke_run(scheduler, tmp_path_factory):

@@ -87,14 +87,25 @@ def _finite(x) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def limit_margins(limits, signals) -> dict[str, float]:
+def limit_margins(limits, signals, t_s=None, end_s: float | None = None) -> dict[str, float]:
     """The smallest margin of each of ``limits`` (:func:`seqopt.limits.path_limits`) over
     the rows and instants of a run's ``signals`` (:func:`seqopt.limits.signals_of_run`),
-    in units of each row's size (>= 0: it holds; -0.05: broken by 5 % of its size)."""
+    in units of each row's size (>= 0: it holds; -0.05: broken by 5 % of its size).
+
+    With the run's instants ``t_s`` and the end of its motion ``end_s``, a limit that
+    holds in a window only (a brake's holding force, at standstill) is measured there, as
+    :func:`seqopt.limits.check_limits` measures it."""
+    from seqopt.limits import window_columns
+
     out: dict[str, float] = {}
     for pl in limits:
-        m = float(np.min(np.asarray(pl.margin(signals), float) / pl.size[:, None]))
-        out[pl.name] = min(out.get(pl.name, math.inf), m)
+        margin = np.asarray(pl.margin(signals), float) / pl.size[:, None]
+        if t_s is not None and pl.window != "all":
+            margin = np.broadcast_to(margin, (margin.shape[0], len(t_s)))
+            margin = margin[:, window_columns(pl, t_s, end_s)]
+        if margin.size == 0:
+            continue
+        out[pl.name] = min(out.get(pl.name, math.inf), float(np.min(margin)))
     return out
 
 
@@ -111,7 +122,7 @@ def run_metrics(lp, results, tolerance: float) -> dict:
     broken = 0
     for r in results:
         limits, sig = path_limits(lp, r.mesh), signals_of_run(r)
-        run = limit_margins(limits, sig)
+        run = limit_margins(limits, sig, r.t_s, r.start_end_s)
         for name, m in run.items():
             margins[name] = min(margins.get(name, math.inf), m)
         # check_limits breaks a limit where its least margin is below -tolerance, the
