@@ -113,7 +113,7 @@ class EstopSpec(Strict):
     starts: Annotated[int, Field(ge=0, le=100, description="Optimiser runs of the first "
                                  "phase from the sampled settings with the least "
                                  "shortfall, after the runs from the model's settings and "
-                                 "from the middle of the bounds.")] = 2
+                                 "from the middle of the bounds.")] = 3
     elastic_weight: Annotated[float, Field(
         gt=0, le=1e6, description="Price of a limit's shortfall (per unit of its size) "
                                   "against the peak tension while the peak is "
