@@ -75,7 +75,10 @@ class EstopSpec(Strict):
     forward simulation. The stopping distance is the longest distance a belt node moves
     from the failure to the end of the horizon (the smooth brake's creep counts, so it is
     never shorter than the distance to rest); the belt is at rest at the end of the
-    horizon when no node moves faster than ``rest_speed_m_s``."""
+    horizon when no node moves faster than ``rest_speed_m_s``. The optimiser's settings
+    (its trust region, stopping tests, starts and the shortfall's price against the peak;
+    :func:`seqopt.optimise.estop._slp`) default to those the benchmarks were measured
+    with."""
 
     max_stopping_distance_m: Annotated[float, Field(
         gt=0, le=MAX_LENGTH_M, description="Longest distance the belt may travel after "
@@ -103,8 +106,9 @@ class EstopSpec(Strict):
         gt=0, le=10.0, description="The optimiser stops when its trust region is smaller "
                                    "than this, per cent of each bound's span.")] = 0.1
     tol: Annotated[float, Field(gt=0, le=1.0, description="The optimiser stops when the "
-                                "linearised merit falls by less than this (in units of the "
-                                "limits' sizes).")] = 1e-4
+                                "linearised merit would fall by less than this (shortfalls "
+                                "in units of the limits' sizes, the peak tension in units "
+                                "of the take-up's span tension at rest).")] = 1e-4
     max_iter: Annotated[int, Field(ge=1, le=10000, description="Most iterations of one "
                                    "optimiser run.")] = 200
     samples: Annotated[int, Field(ge=0, le=10000, description="Quasi-random brake "
