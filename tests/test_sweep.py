@@ -171,6 +171,70 @@ def test_bad_sweep_files_are_one_line_errors(tmp_path, capsys, text, needles):
         assert n in err, err
 
 
+STOP_PROBLEM = DATA / "smoke_stop_problem.toml"
+
+
+def _sweep_on(tmp_path, problem, task: str):
+    f = tmp_path / "sweep.toml"
+    f.write_text(f'problem = "{problem}"\nelements = 8\n' + GOOD_PARAM + task)
+    return f
+
+
+@pytest.mark.parametrize("problem, task, needles", [
+    (STOP_PROBLEM, TASK, ["task.strategy", "'concurrent' runs the problem's [start]"]),
+    (PROBLEM, TASK.replace('"concurrent"', '"concurrent-stop"'),
+     ["task.strategy", "'concurrent-stop' runs the problem's [stop]"]),
+    (STOP_PROBLEM, TASK.replace('"concurrent"', '"sequenced-stop"\nevent = "estop"'),
+     ["task.event", "'estop' does not run 'sequenced-stop'"]),
+    (PROBLEM, TASK + 'event = "stop"\n', ["task.event", "'stop' does not run 'concurrent'"]),
+    (STOP_PROBLEM, TASK.replace('"concurrent"', '"concurrent-stop"\ndelays_s = [1.0]'),
+     ["task", "delays_s times a sequenced strategy"]),
+])
+def test_a_strategy_of_the_wrong_motion_is_a_one_line_error(tmp_path, capsys, problem, task,
+                                                            needles):
+    code = main(["sweep", str(_sweep_on(tmp_path, problem, task)), "--out",
+                 str(tmp_path / "o"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "o").exists()
+    for n in needles:
+        assert n in err, err
+
+
+@pytest.mark.parametrize("strategy", ["concurrent-stop", "sequenced-stop"])
+def test_a_stop_sweep_runs_the_stop_from_steady_running_with_its_limits(tmp_path, strategy):
+    """A stop strategy's points simulate the stop (from steady running) and measure the
+    stop's own limits (overrun) beside the start's, as seqopt compare does."""
+    from seqopt.report import run_comparison, strategy_schedules
+    from seqopt.schema.problem import load_problem
+
+    # a wave front cannot be timed on 8 elements of this belt: the delay is given
+    delays = [1.0] if strategy == "sequenced-stop" else None
+    extra = "\ndelays_s = [1.0]" if delays else ""
+    loaded = load_sweep(_sweep_on(tmp_path, STOP_PROBLEM, TASK.replace(
+        '"concurrent"', f'"{strategy}"{extra}')))
+    rec = evaluate_point(loaded.spec, 0, {"counterweight_mass_kg": 15000.0})
+    assert rec["status"] == "ok", rec["error"]
+    m = rec["metrics"]
+    assert m["overrun_margin_fraction"] is not None
+    from seqopt.limits import path_limits
+    from seqopt.schema.sweep import LIMIT_NAMES
+
+    for name in ("smoke_problem.toml", "smoke_stop_problem.toml"):  # a column for each limit
+        lp = load_problem(DATA / name)
+        mesh = run_comparison(lp, {"reference": lp.reference_schedule()}, elements=8,
+                              progress=False).runs[0].result.mesh
+        assert {pl.name for pl in path_limits(lp, mesh)} <= set(LIMIT_NAMES)
+    lp = load_problem(STOP_PROBLEM)
+    lp.model = lp.model.model_copy(update={"takeup": lp.model.takeup.model_copy(
+        update={"counterweight_mass_kg": 15000.0})})
+    scheds, _, _, _ = strategy_schedules(lp, [strategy], elements=8, delays_s=delays)
+    comp = run_comparison(lp, scheds, elements=8, progress=False)
+    peak = max(float(r.result.element_tension_N.max()) for r in comp.runs)
+    assert m["peak_tension_N"] == pytest.approx(peak, rel=1e-9)
+    assert m["broken_limits"] == sum(len(r.violations) for r in comp.runs)
+
+
 def test_a_mesh_too_coarse_for_the_layout_is_refused_before_running(tmp_path, capsys):
     f = tmp_path / "coarse.toml"
     f.write_text(SMOKE.read_text().replace("elements = 8", "elements = 4")

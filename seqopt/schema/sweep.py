@@ -62,8 +62,9 @@ MAX_POINTS = 100000
 """Most points one sweep may have."""
 
 LIMIT_NAMES = ("max_tension", "min_tension", "takeup_travel", "traction", "slip_fraction",
-               "traction_reversal")
-"""The limits of :func:`seqopt.limits.path_limits`, each with a margin column."""
+               "traction_reversal", "overrun", "brake_holding")
+"""The limits of :func:`seqopt.limits.path_limits` (a stop's ``overrun`` and
+``brake_holding`` too), each with a margin column."""
 
 RUN_METRICS = ("peak_tension_N", "min_tension_N", "max_takeup_travel_m",
                "min_takeup_travel_m", "takeup_excursion_m", "max_traction_N",
@@ -213,6 +214,11 @@ class Task(Strict):
       optimisation). The report gives the fraction of points where every limit holds,
       each limit's worst case and the parameters that drive the failures.
 
+    A stop strategy (``concurrent-stop``, ``sequenced-stop``) or a stop schedule file runs
+    the problem's ``[stop]`` from steady running, with the stop's limits; the others its
+    ``[start]``. ``event``: what the run simulates (as ``seqopt simulate --event``),
+    default the schedule's own motion (``start`` or ``stop``).
+
     ``loading``: the loading cases of each point (default the problem's); ``settle_s``:
     time simulated after the start (default the problem's ``decision.settle_s``);
     ``limit_tolerance``: how far a limit may be exceeded, a fraction of its size, before
@@ -221,7 +227,8 @@ class Task(Strict):
     """
 
     kind: Literal["simulate", "optimise", "robustness"]
-    strategy: Literal["concurrent", "sequenced-accel", "sequenced-breakaway"] | None = None
+    strategy: Literal["concurrent", "sequenced-accel", "sequenced-breakaway",
+                      "concurrent-stop", "sequenced-stop"] | None = None
     schedule: Annotated[str, Field(min_length=1, max_length=500)] | None = None
     optimise: bool = False
     delays_s: Annotated[list[Annotated[float, Field(ge=0, le=1e5)]],
@@ -229,7 +236,7 @@ class Task(Strict):
     scenarios: Annotated[list[Scenario], Field(max_length=50)] = []
     loading: Annotated[list[Annotated[str, Field(min_length=1, max_length=64)]],
                        Field(min_length=1, max_length=20)] | None = None
-    event: Literal["start", "stop", "estop", "abort"] = "start"
+    event: Literal["start", "stop", "estop", "abort"] | None = None
     settle_s: Annotated[float, Field(ge=0, le=600)] | None = None
     limit_tolerance: Annotated[float, Field(ge=0, le=0.5)] = 0.0
     compiled_cache: Annotated[int, Field(ge=1, le=1000)] = 8
@@ -254,7 +261,8 @@ class Task(Strict):
         if self.scenarios and not self.optimise:
             raise ValueError("scenarios are for a robust optimum: kind 'robustness' with "
                              "optimise = true")
-        if self.delays_s is not None and (self.strategy or "concurrent") == "concurrent":
+        if self.delays_s is not None and (self.strategy or "concurrent") in (
+                "concurrent", "concurrent-stop"):
             raise ValueError("delays_s times a sequenced strategy")
         names = [s.name for s in self.scenarios]
         if len(set(names)) != len(names):

@@ -107,9 +107,14 @@ def load_sweep(path: str | Path) -> LoadedSweep:
         raise InputError(src, field, f"{exc.field}: {exc.reason}") from None
     _check_mesh(model, problem, sweep, src)
     schedule_doc = None
+    if task.strategy is not None:
+        _check_motion(problem, "stop" if task.strategy.endswith("-stop") else "start",
+                      task.event, "task.strategy", f"'{task.strategy}'", src)
     if task.schedule is not None:
         spath = _named_file(task.schedule, folder, "problems", "task.schedule", src)
         sched = load_schedule(spath).for_model(model, str(spath))
+        _check_motion(problem, sched.kind, task.event, "task.schedule",
+                      f"{spath.name} (a {sched.kind})", src)
         schedule_doc = json.loads(sched.model_dump_json(exclude_none=True))
     check_parameters(model_doc, problem_doc, sweep.parameters, src)
     _check_scenarios(sweep, model_doc, problem_doc, src)
@@ -118,6 +123,19 @@ def load_sweep(path: str | Path) -> LoadedSweep:
     spec = WorkSpec(sweep=sweep, model_doc=model_doc, problem_doc=problem_doc,
                     schedule_doc=schedule_doc, digest=digest)
     return LoadedSweep(spec=spec, points=pts, source=src)
+
+
+def _check_motion(problem, kind: str, event: str | None, field: str, what: str,
+                  src: str) -> None:
+    """A start strategy or schedule needs the problem's ``[start]``, a stop one its
+    ``[stop]``; an ``event`` the task gives must be one that motion runs as (a stop from
+    steady running as ``stop``; a start as ``start``, ``estop`` or ``abort``)."""
+    if getattr(problem, kind) is None:
+        raise InputError(src, field, f"{what} runs the problem's [{kind}], which it does not "
+                                     f"have")
+    if event is not None and (event == "stop") != (kind == "stop"):
+        raise InputError(src, "task.event", f"'{event}' does not run {what}: a stop runs as "
+                                            f"'stop', a start as 'start', 'estop' or 'abort'")
 
 
 def _check_scenarios(sweep: Sweep, model_doc: dict, problem_doc: dict, src: str) -> None:

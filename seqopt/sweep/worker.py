@@ -174,22 +174,37 @@ def simulate_cases(spec: WorkSpec, lp, schedule) -> tuple[list, float, int]:
         compiled, dt = compiled_model(lp.model, case, n_el, shapes, task.compiled_cache, key)
         compile_s += dt
         compiled_n += dt > 0
-        runs.append(simulate(lp.model, schedule, case, task.event, None, n_el, _settle_s(spec, lp),
-                             compiled=compiled))
+        runs.append(simulate(lp.model, schedule, case, task.event or schedule.kind, None, n_el,
+                             _settle_s(spec, lp), compiled=compiled))
     return runs, compile_s, compiled_n
 
 
 def strategy_schedule(spec: WorkSpec, lp):
     """The task's strategy on the point's (or the base) problem: ``concurrent`` is the
-    problem's reference start, a sequenced one is timed by ``delays_s`` or by the wave
-    delays of the problem's model on its first loading case."""
-    from seqopt.strategies import make_schedule
+    problem's reference start and ``concurrent-stop`` its reference stop; a sequenced one
+    is timed by ``delays_s`` or by the wave delays of the problem's model on its first
+    loading case."""
+    from seqopt.strategies import make_schedule, sequenced_stop_schedule, wave_delays
 
     task = spec.sweep.task
     if task.strategy == "concurrent":
         return lp.reference_schedule()
+    if task.strategy == "concurrent-stop":
+        return for_motion(lp, "stop").reference_schedule()
+    if task.strategy == "sequenced-stop":
+        delays = task.delays_s or [d.travel_time_s for d in wave_delays(
+            lp.model, lp.problem.loading[0], _elements(spec, lp))]
+        return sequenced_stop_schedule(for_motion(lp, "stop").reference_schedule(), delays)
     return make_schedule(lp.model, task.strategy, task.delays_s, lp.problem.start.duration_s,
                          _elements(spec, lp), loading=lp.problem.loading[0])
+
+
+def for_motion(lp, kind: str):
+    """The point's problem making ``kind`` (a problem with a ``[start]`` and a ``[stop]``
+    is a start problem until a stop schedule runs on it: its stop's limits then apply)."""
+    if kind == "stop" and lp.kind != "stop":
+        return lp.for_stop()
+    return lp
 
 
 def _schedule_doc(schedule) -> dict:
@@ -286,6 +301,7 @@ def evaluate_point(spec: WorkSpec, index: int, values: dict, schedule_doc: dict 
                 sched = validate(Schedule, spec.schedule_doc, task.schedule)
             else:
                 sched = strategy_schedule(spec, lp)
+            lp = for_motion(lp, sched.kind)
             runs, compile_s, n = simulate_cases(spec, lp, sched)
             rec.update(metrics=run_metrics(lp, runs, task.limit_tolerance),
                        compile_time_s=compile_s, compiled=n)
