@@ -137,7 +137,7 @@ def model_with_brakes(problem: LoadedProblem, variables: list[Variable], values)
 @dataclass(frozen=True)
 class Timing:
     """The run's instants: the start's end ``start_end_s``, the power failure ``fail_s``,
-    the horizon after it ``horizon_s`` and the NLP's instants ``tau_s`` (from the
+    the horizon after it ``horizon_s`` and the optimiser's instants ``tau_s`` (from the
     failure)."""
 
     start_end_s: float
@@ -147,12 +147,12 @@ class Timing:
 
 
 FINE_DT_S = 0.02
-"""Spacing of the NLP's instants in the first ``estop.fine_s`` after the failure, s: the
+"""Spacing of the optimiser's instants in the first ``estop.fine_s`` after the failure, s: the
 forward simulation's sample step (:func:`seqopt.simulate.simulate`'s ``sample_dt_s``)."""
 
 
 def timing(problem: LoadedProblem, schedule) -> Timing:
-    """The e-stop's instants: the NLP's every ``FINE_DT_S`` over the first ``fine_s``
+    """The e-stop's instants: the optimiser's every ``FINE_DT_S`` over the first ``fine_s``
     after the failure (where a released drive surges before its brake holds), then every
     ``sample_dt_s`` to the horizon."""
     spec = problem.problem.estop
@@ -166,7 +166,7 @@ def timing(problem: LoadedProblem, schedule) -> Timing:
     return Timing(Ts, Ts + spec.running_s, horizon, np.r_[fine, coarse])
 
 
-# ------------------------------------------------------------------------ the NLP
+# ------------------------------------------------------------------------ the optimisation
 @dataclass
 class _Case:
     loading: str
@@ -570,7 +570,7 @@ def optimise_estop(problem: LoadedProblem, elements: int | None = None, log=None
                                                   tolerance=solver.limit_tolerance)
     if feasible:
         # phase 2: the peak with the rows held, from the first phase's point; a limit the
-        # forward run breaks between the NLP's instants is solved again with its rows
+        # forward run breaks between the optimiser's instants is solved again with its rows
         # backed off by what the run lost (at most solver.max_rounds solves)
         for verify_round in range(solver.max_rounds):
             if not feasible_at(wv, backoff):
@@ -618,7 +618,7 @@ def optimise_estop(problem: LoadedProblem, elements: int | None = None, log=None
 
 
 def _group_of(v: Violation) -> str:
-    """The NLP's slack group of a violation reported by check_limits or estop_violations."""
+    """The limit group of a violation reported by check_limits or estop_violations."""
     if v.limit in ("max_tension", "min_tension", "overspeed", "stopping_distance", "rest"):
         return v.limit
     return f"{v.limit} at {v.where}"
