@@ -186,7 +186,8 @@ def _sweep_on(tmp_path, problem, task: str):
      ["task.strategy", "'concurrent-stop' runs the problem's [stop]"]),
     (STOP_PROBLEM, TASK.replace('"concurrent"', '"sequenced-stop"\nevent = "estop"'),
      ["task.event", "'estop' does not run 'sequenced-stop'"]),
-    (PROBLEM, TASK + 'event = "stop"\n', ["task.event", "'stop' does not run 'concurrent'"]),
+    (STOP_PROBLEM, TASK.replace('"concurrent"', '"concurrent-stop"\nevent = "start"'),
+     ["task.event", "'start' does not run 'concurrent-stop'"]),
     (STOP_PROBLEM, TASK.replace('"concurrent"', '"concurrent-stop"\ndelays_s = [1.0]'),
      ["task", "delays_s times a sequenced strategy"]),
 ])
@@ -199,6 +200,15 @@ def test_a_strategy_of_the_wrong_motion_is_a_one_line_error(tmp_path, capsys, pr
     assert not (tmp_path / "o").exists()
     for n in needles:
         assert n in err, err
+
+
+def test_a_start_strategy_runs_as_any_event(tmp_path):
+    """A start schedule runs as event stop, estop or abort too (the start, then that
+    event), as seqopt simulate --event does."""
+    for event in ("stop", "estop", "abort"):
+        loaded = load_sweep(_sweep_on(tmp_path, PROBLEM, TASK + f'event = "{event}"\n'))
+        rec = evaluate_point(loaded.spec, 0, {"counterweight_mass_kg": 15000.0})
+        assert rec["status"] == "ok", (event, rec["error"])
 
 
 @pytest.mark.parametrize("strategy", ["concurrent-stop", "sequenced-stop"])

@@ -128,14 +128,14 @@ def load_sweep(path: str | Path) -> LoadedSweep:
 def _check_motion(problem, kind: str, event: str | None, field: str, what: str,
                   src: str) -> None:
     """A start strategy or schedule needs the problem's ``[start]``, a stop one its
-    ``[stop]``; an ``event`` the task gives must be one that motion runs as (a stop from
-    steady running as ``stop``; a start as ``start``, ``estop`` or ``abort``)."""
+    ``[stop]``; a stop (from steady running) runs as event ``stop`` only, while a start
+    runs as any event (``stop``, ``estop``, ``abort``: the start, then that event)."""
     if getattr(problem, kind) is None:
         raise InputError(src, field, f"{what} runs the problem's [{kind}], which it does not "
                                      f"have")
-    if event is not None and (event == "stop") != (kind == "stop"):
-        raise InputError(src, "task.event", f"'{event}' does not run {what}: a stop runs as "
-                                            f"'stop', a start as 'start', 'estop' or 'abort'")
+    if kind == "stop" and event not in (None, "stop"):
+        raise InputError(src, "task.event", f"'{event}' does not run {what}: a stop from "
+                                            f"steady running runs as event 'stop'")
 
 
 def _check_scenarios(sweep: Sweep, model_doc: dict, problem_doc: dict, src: str) -> None:
