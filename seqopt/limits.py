@@ -56,6 +56,7 @@ from seqopt.physics import profiles
 from seqopt.physics import traction as tr
 from seqopt.physics.belt import sag_limited_tension_N
 from seqopt.schema.problem import LoadedProblem
+from seqopt.statics import steady_state
 
 
 @dataclass(frozen=True)
@@ -135,7 +136,7 @@ def min_tension_on_mesh_N(problem: LoadedProblem, mesh) -> np.ndarray:
 def running_traction_N(mesh) -> np.ndarray:
     """Each drive's traction in steady running at full speed (the statics), N, running
     order: what the reversal limit is a fraction of."""
-    return np.array([d.traction_N for d in mesh.steady_state.drives])
+    return np.array([d.traction_N for d in steady_state(mesh).drives])
 
 
 def _column(values) -> np.ndarray:

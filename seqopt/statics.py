@@ -242,6 +242,17 @@ MASTER_RESIDUAL = 1e-9
 rating, that the statics accept (0.25 mN on a 250 kN drive)."""
 
 
+def steady_state(mesh: Mesh) -> StaticState:
+    """:func:`steady_tensions` of ``mesh``, solved once per mesh object: every check of a
+    run against the limits needs its running tractions. The result is kept in the mesh's
+    ``__dict__``, as :class:`functools.cached_property` keeps a value (a mesh is frozen,
+    and its arrays make it unhashable as a dictionary key)."""
+    cached = mesh.__dict__.get("_steady_state")
+    if cached is None:
+        cached = mesh.__dict__["_steady_state"] = steady_tensions(mesh)
+    return cached
+
+
 def steady_tensions(mesh: Mesh) -> StaticState:
     """Steady running tensions of ``mesh`` (see module docstring)."""
     from scipy.optimize import root

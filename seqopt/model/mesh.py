@@ -10,7 +10,6 @@ per metre that gravity acts on, and the reduced mass of the idlers it runs over.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
@@ -75,15 +74,6 @@ class Mesh:
 
     def drive(self, name: str):
         return next(d for d in self.model.drives if d.name == name)
-
-    @cached_property
-    def steady_state(self):
-        """The statics' steady running state of this mesh
-        (:func:`seqopt.statics.steady_tensions`), solved once per mesh: every check of a
-        run against the limits needs its running tractions."""
-        from seqopt.statics import steady_tensions
-
-        return steady_tensions(self)
 
 
 def element_count(model: ConveyorModel, elements: int | None = None) -> int:
