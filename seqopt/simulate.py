@@ -27,6 +27,9 @@ from seqopt.schema.schedule import Schedule
 
 EVENTS = ("start", "stop", "estop", "abort")
 
+SAMPLE_DT_S = 0.02
+"""The forward simulation's default output step, s (:func:`simulate`'s ``sample_dt_s``)."""
+
 
 def parameter_vector(dyn: BeltDynamics, schedule: Schedule, t_stop_s: float = NEVER_S,
                      t_power_fail_s: float = NEVER_S) -> np.ndarray:
@@ -415,7 +418,7 @@ def integrate(compiled: CompiledModel, p: np.ndarray, t_end_s: float, sample_dt_
 
 def simulate(model: ConveyorModel, schedule: Schedule, loading: str = "empty",
              event: str = "start", at_s: float | None = None, elements: int | None = None,
-             settle_s: float = 5.0, sample_dt_s: float = 0.02, rtol: float = 1e-6,
+             settle_s: float = 5.0, sample_dt_s: float = SAMPLE_DT_S, rtol: float = 1e-6,
              atol: float = 1e-6, compiled: CompiledModel | None = None) -> SimulationResult:
     """Simulate ``schedule`` on ``model`` for one loading case and event.
 

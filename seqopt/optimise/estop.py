@@ -64,8 +64,8 @@ from seqopt.limits import Signals, Violation, check_limits, path_limits
 from seqopt.model.dynamics import NEVER_S
 from seqopt.optimise.objective import reference_tension_N
 from seqopt.schema.problem import LoadedProblem
-from seqopt.simulate import (compile_model, integrate, parameter_vector, simulate,
-                             switch_times_s)
+from seqopt.simulate import (SAMPLE_DT_S, compile_model, integrate, parameter_vector,
+                             simulate, switch_times_s)
 
 PHASE1_TOLERANCE = 1e-4
 """Shortfall (in units of a limit's size) below which the first phase counts as met."""
@@ -146,21 +146,17 @@ class Timing:
     tau_s: np.ndarray
 
 
-FINE_DT_S = 0.02
-"""Spacing of the optimiser's instants in the first ``estop.fine_s`` after the failure, s: the
-forward simulation's sample step (:func:`seqopt.simulate.simulate`'s ``sample_dt_s``)."""
-
-
 def timing(problem: LoadedProblem, schedule) -> Timing:
-    """The e-stop's instants: the optimiser's every ``FINE_DT_S`` over the first ``fine_s``
-    after the failure (where a released drive surges before its brake holds), then every
-    ``sample_dt_s`` to the horizon."""
+    """The e-stop's instants: the optimiser's at the forward simulation's output step
+    (:data:`seqopt.simulate.SAMPLE_DT_S`, which its check samples at) over the first
+    ``fine_s`` after the failure (where a released drive surges before its brake holds),
+    then every ``sample_dt_s`` to the horizon."""
     spec = problem.problem.estop
     Ts = schedule.duration_s
     horizon = spec.horizon_s
     fine_end = min(spec.fine_s, horizon)
-    n_fine = int(round(fine_end / FINE_DT_S))
-    fine = np.arange(n_fine + 1) * FINE_DT_S
+    n_fine = int(round(fine_end / SAMPLE_DT_S))
+    fine = np.arange(n_fine + 1) * SAMPLE_DT_S
     n = max(int(np.ceil((horizon - fine[-1]) / spec.sample_dt_s - 1e-9)), 0)
     coarse = np.linspace(fine[-1], horizon, n + 1)[1:] if n else np.zeros(0)
     return Timing(Ts, Ts + spec.running_s, horizon, np.r_[fine, coarse])
