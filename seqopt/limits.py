@@ -248,6 +248,18 @@ def window_columns(pl: PathLimit, t_s: np.ndarray, end_s: float) -> np.ndarray:
     return np.ones(len(t_s), bool)
 
 
+def scaled_margin(pl: PathLimit, sig: Signals, t_s: np.ndarray, end_s: float) -> np.ndarray:
+    """``pl``'s margin in units of each row's size, rows x instants ``t_s`` (>= 0 where it
+    holds), and +inf at the instants outside its window (:func:`window_columns`) of a
+    motion that ends at ``end_s``."""
+    margin = np.asarray(pl.margin(sig), float) / pl.size[:, None]
+    margin = np.broadcast_to(margin, (margin.shape[0], len(t_s)))
+    if pl.window != "all":
+        margin = margin.copy()
+        margin[:, ~window_columns(pl, t_s, end_s)] = np.inf
+    return margin
+
+
 def signals_of_run(result) -> Signals:
     """The signals of a simulated run (instants as columns)."""
     return Signals(tension_N=result.element_tension_N.T, traction_N=result.drive_traction_N.T,
@@ -270,9 +282,7 @@ def check_limits(problem: LoadedProblem, result, tolerance: float = 0.0, *,
     worst: dict[tuple[str, str], Violation] = {}
     excess_of: dict[tuple[str, str], float] = {}
     for pl in path_limits(problem, result.mesh) if limits is None else limits:
-        margin = np.asarray(pl.margin(sig), float) / pl.size[:, None]
-        margin = np.broadcast_to(margin, (margin.shape[0], len(t))).copy()
-        margin[:, ~window_columns(pl, t, result.start_end_s)] = np.inf
+        margin = scaled_margin(pl, sig, t, result.start_end_s)
         r, i = np.unravel_index(np.argmin(margin), margin.shape)
         if margin[r, i] >= -tolerance:
             continue

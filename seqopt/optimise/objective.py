@@ -62,9 +62,9 @@ def settle_tension_N(problem, mesh) -> np.ndarray:
         from seqopt.model.rest import rest_tensions_N
 
         return rest_tensions_N(mesh)
-    from seqopt.statics import steady_tensions
+    from seqopt.statics import steady_state
 
-    return steady_tensions(mesh).element_tension_N
+    return steady_state(mesh).element_tension_N
 
 
 def objective_terms(problem, running_tension_N: dict[str, np.ndarray] | None = None

@@ -93,19 +93,20 @@ def limit_margins(limits, signals, t_s=None, end_s: float | None = None) -> dict
     in units of each row's size (>= 0: it holds; -0.05: broken by 5 % of its size).
 
     With the run's instants ``t_s`` and the end of its motion ``end_s``, a limit that
-    holds in a window only (a brake's holding force, at standstill) is measured there, as
-    :func:`seqopt.limits.check_limits` measures it."""
-    from seqopt.limits import window_columns
+    holds in a window only (a brake's holding force, at standstill) is measured there
+    (:func:`seqopt.limits.scaled_margin`, as :func:`seqopt.limits.check_limits` measures
+    it); a limit with no instant in its window has no margin."""
+    from seqopt.limits import scaled_margin
 
     out: dict[str, float] = {}
     for pl in limits:
-        margin = np.asarray(pl.margin(signals), float) / pl.size[:, None]
-        if t_s is not None and pl.window != "all":
-            margin = np.broadcast_to(margin, (margin.shape[0], len(t_s)))
-            margin = margin[:, window_columns(pl, t_s, end_s)]
-        if margin.size == 0:
-            continue
-        out[pl.name] = min(out.get(pl.name, math.inf), float(np.min(margin)))
+        if t_s is None:
+            margin = np.asarray(pl.margin(signals), float) / pl.size[:, None]
+        else:
+            margin = scaled_margin(pl, signals, t_s, end_s)
+        m = float(np.min(margin, initial=math.inf))
+        if math.isfinite(m):
+            out[pl.name] = min(out.get(pl.name, math.inf), m)
     return out
 
 
