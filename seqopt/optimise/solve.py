@@ -539,6 +539,18 @@ def _refine_in_time(nlp: StartNLP, w: np.ndarray, mesh: PhaseMesh, groups, runs_
     return new, f"time: phases {sorted(refined)} refined"
 
 
+def _check_text(ver: dict) -> str:
+    """The outcome of :func:`verify` in words: passed, or failed and the first mismatch."""
+    if ver["passed"]:
+        return "passed"
+    if not ver["mismatches"]:
+        return "failed"
+    m, more = ver["mismatches"][0], len(ver["mismatches"]) - 1
+    return (f"failed ({m['limit']} ({m['case']}) at {m['where']}: {m['value']:.4g} "
+            f"{m['unit']} against {m['bound']:.4g} {m['unit']}, t = {m['time_s']:.2f} s"
+            + (f"; {more} more" if more else "") + ")")
+
+
 def _round_of(solved: _Solved, elements: int, mesh: PhaseMesh, passed: bool | None) -> Round:
     nlp = solved.nlp
     size = nlp.size()
@@ -722,8 +734,7 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
         rounds.append(_round_of(solved, n_nlp, mesh, ver["passed"]))
         log(f"  {stage}: {solved.status} in {solved.iterations} iterations "
             f"({solved.build_time_s:.1f} s to build, {solved.solve_time_s:.1f} s to solve), "
-            f"objective {value:.5g}; forward check "
-            f"{'passed' if ver['passed'] else 'failed'} on {n_target} elements")
+            f"objective {value:.5g}; forward check {_check_text(ver)} on {n_target} elements")
         if ver["passed"] and extra_rows is None and (best is None or value < best[0]):
             best = (value, found, ver, results)
         sched_before, sched = sched, found
@@ -731,6 +742,10 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
             break
         T = nlp.breakpoints_of(w)
         groups = _regrouped(nlp, w, solved.lam_g, solved.lam_p, opt.tie_s)
+        # the next mesh's phases: ties split only with split_ties, since a tie split
+        # where the optimum barely pulls leaves phases of next to no length, each with
+        # its own interval, which the KKT factorisation pivots around at great cost
+        kept = groups if opt.split_ties else mesh.groups
         if extra_rows is not None:
             rounds[-1].refined = "peak rows: points that pass the peak imposed"
             sched = sched_before
@@ -747,8 +762,6 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
             # the coarse mesh agrees with itself but not with the problem's: keep it, with
             # its limits shifted by the difference the two meshes' forward runs show
             shift_rounds += 1
-            # the same phases (ties kept unless split_ties): only the limits change
-            kept = groups if opt.split_ties else mesh.groups
             mesh = PhaseMesh.from_groups(kept, T, mesh.Ts, mesh.t_end, opt.interval_s)
             shifts = {}
             rounds[-1].refined = (f"limits: shifted by the forward runs on {n_nlp} and "
@@ -756,11 +769,11 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
         elif ver_nlp["passed"] and nlp_c is not target:
             n_nlp, nlp_c = n_target, target
             shifts = None
-            mesh = PhaseMesh.from_groups(groups, T, mesh.Ts, mesh.t_end, opt.interval_s)
+            mesh = PhaseMesh.from_groups(kept, T, mesh.Ts, mesh.t_end, opt.interval_s)
             runs = results
             rounds[-1].refined = f"elements: {rounds[-1].elements} -> {n_target}"
         else:
-            mesh, what = _refine_in_time(nlp, w, mesh, groups, runs, opt, ver_nlp)
+            mesh, what = _refine_in_time(nlp, w, mesh, kept, runs, opt, ver_nlp)
             rounds[-1].refined = what
         if shifts is not None:  # on the next mesh, from this optimum
             shifts = element_shifts(problem, mesh, found, opt, runs, results)
