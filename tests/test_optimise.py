@@ -398,3 +398,42 @@ def test_a_coarse_mesh_that_cannot_meet_the_shifted_limits_moves_the_nlp(monkeyp
     assert [r.elements for r in res.rounds] == [8, 16]
     assert res.verification["passed"]
     assert any("moved to 16 elements" in n for n in res.notes)
+
+
+@pytest.mark.parametrize("split_ties", [False, True])
+def test_a_refined_mesh_splits_ties_only_with_split_ties(monkeypatch, split_ties):
+    """A failed forward check refines the mesh in time; its phases keep the tied
+    breakpoints together unless ``split_ties`` (a tie split where the optimum barely
+    pulls leaves phases of next to no length)."""
+    import seqopt.optimise.solve as solve
+
+    problem = load_problem(SMOKE)
+    opt = problem.problem.solver.model_copy(update={"split_ties": split_ties,
+                                                   "case_continuation": False})
+    real_verify, real_solve = solve.verify, solve.solve_nlp
+    meshes, checks = [], []
+
+    def verify(*args, **kw):
+        out = real_verify(*args, **kw)
+        checks.append(1)
+        return dict(out, passed=False) if len(checks) == 1 else out
+
+    def solve_nlp(problem, compiled, mesh, *args, **kw):
+        meshes.append(mesh)
+        return real_solve(problem, compiled, mesh, *args, **kw)
+
+    def every_tie_split(nlp, w, *args):
+        return [[kj] for kj in nlp.mesh.order]
+
+    monkeypatch.setattr(solve, "verify", verify)
+    monkeypatch.setattr(solve, "solve_nlp", solve_nlp)
+    monkeypatch.setattr(solve, "_regrouped", every_tie_split)
+    res = solve.optimise(problem, options=opt)
+    assert len(meshes) >= 2 and "time" in res.rounds[0].refined
+    tied = any(len(g) > 1 for g in meshes[0].groups)
+    assert tied, "the smoke problem's warm start ties breakpoints"
+    if split_ties:
+        assert all(len(g) == 1 for g in meshes[1].groups)
+    else:
+        assert meshes[1].groups == meshes[0].groups
+        assert sum(meshes[1].intervals) > sum(meshes[0].intervals)
