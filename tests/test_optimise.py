@@ -437,3 +437,58 @@ def test_a_refined_mesh_splits_ties_only_with_split_ties(monkeypatch, split_ties
     else:
         assert meshes[1].groups == meshes[0].groups
         assert sum(meshes[1].intervals) > sum(meshes[0].intervals)
+
+
+SMALL_TWO_CASES = DATA / "small_overland_hill_problem.toml"
+
+
+def test_the_first_case_alone_is_solved_on_the_continuation_mesh():
+    """With several loading cases the first is solved alone on ``continuation_elements``
+    (its optimum only the warm start); every later round is on the NLP's mesh, verified."""
+    problem = load_problem(SMALL_TWO_CASES)
+    opt = problem.problem.solver.model_copy(update={"continuation_elements": 8})
+    lines = []
+    res = optimise(problem, options=opt, log=lines.append)
+    assert [r.elements for r in res.rounds][:2] == [8, 16]
+    assert res.rounds[0].forward_passed is None
+    assert all(r.elements == 16 for r in res.rounds[1:])
+    assert res.verification["passed"]
+    assert any("continuation (full alone, 8 elements)" in x for x in lines)
+
+
+def test_a_continuation_mesh_that_fails_gives_way_to_the_nlps(monkeypatch):
+    """A continuation mesh too coarse for the route (its solve fails, or the route cannot
+    be put on it) is only a lost warm start: the first case is solved on the NLP's mesh."""
+    import seqopt.optimise.solve as solve
+
+    problem = load_problem(SMALL_TWO_CASES)
+    opt = problem.problem.solver.model_copy(update={"continuation_elements": 8})
+    real_solve = solve.solve_nlp
+
+    def solve_nlp(problem, compiled, *args, **kw):
+        if next(iter(compiled.values())).mesh.n_elements == 8:
+            raise ComputationError("IPOPT did not converge (test)")
+        return real_solve(problem, compiled, *args, **kw)
+
+    monkeypatch.setattr(solve, "solve_nlp", solve_nlp)
+    lines = []
+    res = solve.optimise(problem, options=opt, log=lines.append)
+    assert all(r.elements == 16 for r in res.rounds)
+    assert res.verification["passed"]
+    assert any("the continuation runs on 16 elements" in x for x in lines)
+
+
+def test_a_continuation_mesh_too_coarse_for_the_route_gives_way():
+    """A continuation mesh that cannot carry the route (it would put the take-up on a
+    drive's node): the continuation runs on the NLP's mesh instead of failing."""
+    from seqopt.simulate import compile_model
+
+    problem = load_problem(SMALL_TWO_CASES)
+    with pytest.raises(InputError, match="node"):
+        compile_model(problem.model, "full", 4)
+    opt = problem.problem.solver.model_copy(update={"continuation_elements": 4,
+                                                   "max_rounds": 1})
+    lines = []
+    res = optimise(problem, options=opt, log=lines.append)
+    assert res.rounds[0].elements == 16
+    assert any("the continuation runs on 16 elements" in x for x in lines)

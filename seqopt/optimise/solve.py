@@ -6,8 +6,9 @@ One loop (:func:`optimise`):
    sequenced-breakaway) are simulated and ranked by broken limits, then by the objective
    (:func:`seqopt.optimise.objective.objective_of_runs`); the best gives the first
    mesh's phases (its tied breakpoints share a boundary) and the initial point;
-2. with several loading cases, the first case alone is solved first and its optimum is
-   the warm start for all cases together (``SolverOptions.case_continuation``);
+2. with several loading cases, the first case alone is solved first, on a coarser mesh
+   still (``SolverOptions.continuation_elements``), and its optimum is the warm start for
+   all cases together (``SolverOptions.case_continuation``);
 3. solve the NLP of :mod:`seqopt.optimise.transcription` with IPOPT;
 4. simulate the optimum forward on the problem's mesh (and on the NLP's, when that is
    coarser) and check every limit (:func:`verify`);
@@ -612,10 +613,13 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
     shape = problem.motion.shape
     shapes = (shape,) * len(problem.model.drives)
 
-    def compiled_for(n, shares=None):
+    def compiled_for(n, shares=None, first_only=False):
         # with chosen shares (a schedule's), the models with the drives set as it chose
         base = model_with_shares(problem.model, shares)
-        out = {case: compile_model(base, case, n, shapes=shapes) for case in pb.loading}
+        out = {case: compile_model(base, case, n, shapes=shapes)
+               for case in (pb.loading[:1] if first_only else pb.loading)}
+        if first_only:
+            return out
         for label, (model, cases) in (scenarios or {}).items():
             for case in cases:
                 c = compile_model(model_with_shares(model, shares), case, n, shapes=shapes)
@@ -670,12 +674,25 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
     warm = False
     if len(nlp_c) > 1 and opt.case_continuation:
         # the first loading case alone, then every case from its optimum
+        # on a coarser mesh still: its optimum is only a warm start, so a mesh too coarse
+        # for the route (drives on one node, a solve that fails) gives way to the NLP's
         first = next(iter(nlp_c))
-        stage = f"continuation ({first} alone, {n_nlp} elements)"
-        solved = solve_nlp(problem, {first: nlp_c[first]}, mesh, sched, runs[:1], opt, warm=False,
-                           stage=stage, progress=progress,
-                           rows=peak_rows(problem, mesh, sched, runs[:1], opt))
-        rounds.append(_round_of(solved, n_nlp, mesh, None))
+        for n_first in sorted({min(opt.continuation_elements, n_nlp), n_nlp}):
+            stage = f"continuation ({first} alone, {n_first} elements)"
+            try:
+                alone, runs_alone = {first: nlp_c[first]}, runs[:1]
+                if n_first < n_nlp:
+                    alone = compiled_for(n_first, first_only=True)
+                    runs_alone = run_all(sched, alone)
+                solved = solve_nlp(problem, alone, mesh, sched, runs_alone, opt, warm=False,
+                                   stage=stage, progress=progress,
+                                   rows=peak_rows(problem, mesh, sched, runs_alone, opt))
+                break
+            except (InputError, ComputationError) as exc:
+                if n_first == n_nlp:
+                    raise
+                log(f"  {stage}: {exc}; the continuation runs on {n_nlp} elements")
+        rounds.append(_round_of(solved, n_first, mesh, None))
         rounds[-1].refined = "loading: every case"
         log(f"  {stage}: {solved.status} in {solved.iterations} iterations "
             f"({solved.build_time_s:.1f} s to build, {solved.solve_time_s:.1f} s to solve)")

@@ -146,9 +146,12 @@ class SolverOptions(Strict):
     * the loop: at most ``max_rounds`` solves, each followed by a forward simulation (a
       coarse solve that cannot meet its shifted limits ends with no optimum to simulate
       and is not counted: the loop moves to the problem's mesh);
-      with several loading cases and ``case_continuation``, first the first case alone,
-      then every case from its optimum (on the 1 km problem, full and empty belt: 329
-      iterations from the strategies, far fewer from the loaded belt's optimum);
+      with several loading cases and ``case_continuation``, first the first case alone
+      on ``continuation_elements`` elements (at most the NLP's), then every case from its
+      optimum (on the 1 km problem, full and empty belt: 329 iterations from the
+      strategies, far fewer from the loaded belt's optimum; the first case's solve on 20
+      elements costs about half as much per iteration as on 40 and ends at the same
+      optimum);
     * limits are elastic: each may give by a slack that the objective pays for at
       ``elastic_weight`` per unit of the limit's size, so that a warm start that breaks a
       limit is a feasible start; a solve whose slacks do not end at zero has not met the
@@ -174,6 +177,7 @@ class SolverOptions(Strict):
     elastic_weight: Annotated[float, Field(ge=0)] = 10.0
     peak_rows_fraction: Annotated[float, Field(ge=0, lt=1)] = 0.7
     coarse_elements: Annotated[int, Field(ge=4, le=MAX_ELEMENTS)] = 40
+    continuation_elements: Annotated[int, Field(ge=4, le=MAX_ELEMENTS)] = 20
     element_shift_rounds: Annotated[int, Field(ge=0, le=10)] = 2
     max_rounds: Annotated[int, Field(ge=1, le=20)] = 3
     case_continuation: bool = True

@@ -326,6 +326,8 @@ MEANINGS: dict[str, str] = {
                                         "everywhere.",
     "SolverOptions.coarse_elements": "Elements of the first NLP when the problem's mesh is "
                                      "finer.",
+    "SolverOptions.continuation_elements": "Elements of the first loading case's solve "
+                                           "alone (at most the first NLP's).",
     "SolverOptions.element_shift_rounds": "Coarse re-solves with shifted limits before the "
                                           "NLP moves to the problem's mesh.",
     "SolverOptions.max_rounds": "Most solves of the loop, each followed by a forward run.",
