@@ -409,7 +409,8 @@ def test_a_refined_mesh_splits_ties_only_with_split_ties(monkeypatch, split_ties
 
     problem = load_problem(SMOKE)
     opt = problem.problem.solver.model_copy(update={"split_ties": split_ties,
-                                                   "case_continuation": False})
+                                                   "case_continuation": False,
+                                                   "time_shift_rounds": 0})
     real_verify, real_solve = solve.verify, solve.solve_nlp
     meshes, checks = [], []
 
@@ -492,3 +493,122 @@ def test_a_continuation_mesh_too_coarse_for_the_route_gives_way():
     res = optimise(problem, options=opt, log=lines.append)
     assert res.rounds[0].elements == 16
     assert any("the continuation runs on 16 elements" in x for x in lines)
+
+
+def _fake_limit_mismatch(case="full"):
+    return {"case": case, "limit": "traction_reversal", "where": "D1", "value": -1.0,
+            "bound": 0.0, "unit": "N", "time_s": 1.0}
+
+
+@pytest.mark.parametrize("time_shift_rounds", [0, 1])
+def test_a_limit_the_forward_run_breaks_on_the_nlps_mesh_shifts_before_refining(
+        monkeypatch, time_shift_rounds):
+    """When the forward run on the NLP's own mesh breaks a limit the collocation holds, the
+    next solve keeps the phases and intervals with the limits shifted (time_shifts); with
+    no time-shift rounds it refines the phases in time."""
+    import seqopt.optimise.solve as solve
+
+    problem = load_problem(SMOKE)
+    opt = problem.problem.solver.model_copy(update={"time_shift_rounds": time_shift_rounds})
+    real_verify, real_solve = solve.verify, solve.solve_nlp
+    calls = []
+
+    def verify(*args, **kw):
+        out = real_verify(*args, **kw)
+        if not calls[1:]:   # the first check fails, by a limit
+            out = dict(out, passed=False, mismatches=[_fake_limit_mismatch()])
+        return out
+
+    def solve_nlp(problem, compiled, mesh, *args, shifts=None, **kw):
+        calls.append((mesh, shifts))
+        return real_solve(problem, compiled, mesh, *args, shifts=shifts, **kw)
+
+    monkeypatch.setattr(solve, "verify", verify)
+    monkeypatch.setattr(solve, "solve_nlp", solve_nlp)
+    res = solve.optimise(problem, options=opt)
+    assert res.verification["passed"] and len(calls) == 2
+    (m0, s0), (m1, s1) = calls
+    assert s0 is None
+    if time_shift_rounds:
+        assert res.rounds[0].refined.startswith("limits: shifted by the forward run")
+        assert m1.intervals == m0.intervals and m1.groups == m0.groups
+        assert s1 is not None
+    else:
+        assert res.rounds[0].refined.startswith("time:")
+        assert s1 is None and sum(m1.intervals) > sum(m0.intervals)
+
+
+def test_time_shifted_limits_that_cannot_be_met_refine_in_time(monkeypatch):
+    """A re-solve that cannot meet its time-shifted limits is not a failure: the phases
+    are refined in time from the round before's optimum."""
+    import seqopt.optimise.solve as solve
+
+    problem = load_problem(SMOKE)
+    real_verify, real_solve = solve.verify, solve.solve_nlp
+    checks, meshes = [], []
+
+    def verify(*args, **kw):
+        out = real_verify(*args, **kw)
+        checks.append(1)
+        if len(checks) == 1:
+            out = dict(out, passed=False, mismatches=[_fake_limit_mismatch()])
+        return out
+
+    def solve_nlp(problem, compiled, mesh, *args, shifts=None, **kw):
+        meshes.append(mesh)
+        if shifts is not None:
+            raise ComputationError("IPOPT found no schedule that meets every limit (test)")
+        return real_solve(problem, compiled, mesh, *args, shifts=shifts, **kw)
+
+    monkeypatch.setattr(solve, "verify", verify)
+    monkeypatch.setattr(solve, "solve_nlp", solve_nlp)
+    res = solve.optimise(problem)
+    assert res.verification["passed"]
+    assert len(meshes) == 3 and sum(meshes[2].intervals) > sum(meshes[0].intervals)
+    assert any("refined in time instead" in n for n in res.notes)
+
+
+def test_time_shifts_are_what_the_forward_run_loses_against_the_collocation(smoke):
+    """Each time shift is never negative; lowering the forward run's tension by a known
+    amount near one point raises that point's shift to at least that amount in units of
+    the limit's size, and leaves the shifts far from it as they were."""
+    from dataclasses import replace as dc_replace
+
+    import seqopt.optimise.solve as solve
+    from seqopt.limits import path_limits, signals_of_run
+
+    problem, res = smoke
+    compiled = {c: compile_model(problem.model, c, problem.problem.elements)
+                for c in problem.problem.loading}
+    sched = res.schedule
+    runs = [simulate(problem.model, sched, c, event=sched.kind, compiled=compiled[c],
+                     settle_s=problem.problem.decision.settle_s) for c in compiled]
+    opt = problem.problem.solver
+    Ts = problem.motion.duration_s
+    mesh = PhaseMesh.from_breakpoints(breakpoint_rows(sched), Ts,
+                                      Ts + problem.problem.decision.settle_s,
+                                      opt.interval_s, tie_s=opt.tie_s)
+    nlp = StartNLP(problem, list(compiled.values()), mesh, sched, opt)
+    w = nlp.with_slacks(nlp.project(nlp.initial_guess(sched, runs)))
+    base = solve.time_shifts(problem, nlp, w, runs)
+    colloc = nlp.limit_margins_at_points(w)
+    t_pts = nlp.layout.times(mesh, nlp.breakpoints_of(w))
+    limits = path_limits(problem, runs[0].mesh)
+    i = next(j for j, pl in enumerate(limits) if pl.name == "min_tension")
+    key = (runs[0].mesh.loading, i)
+    assert key in colloc and colloc[key].shape == (limits[i].size.size, len(t_pts))
+    assert all(np.all(shift >= 0) for shift in base.values())
+    # element 0's tension 5 % of the limit's size below its least at the instants
+    # nearest one point
+    p = int(np.argmin(np.abs(t_pts - 0.5 * Ts)))
+    run = runs[0]
+    near = np.abs(run.t_s - t_pts[p]) <= 0.02
+    tension = run.element_tension_N.copy()
+    floor = float(np.asarray(limits[i].bound(signals_of_run(run)), float).ravel()[0])
+    tension[near, 0] = floor - 0.05 * limits[i].size[0]
+    lowered = solve.time_shifts(problem, nlp, w, [dc_replace(run, element_tension_N=tension)])
+    before = base.get(key, np.zeros_like(colloc[key]))
+    assert lowered[key][0, p] == pytest.approx(colloc[key][0, p] + 0.05)
+    gap = np.max(np.diff(np.unique(t_pts)))
+    far = np.abs(t_pts - t_pts[p]) > 3 * gap
+    assert far.any() and np.allclose(lowered[key][0, far], before[0, far])

@@ -15,9 +15,11 @@ One loop (:func:`optimise`):
 5. if the check fails, refine and re-solve from the optimum: where the NLP's own mesh
    agrees with its forward run but the problem's mesh does not, in elements (first the
    coarse NLP's limits shifted by what the problem's mesh loses against it,
-   :func:`element_shifts`, then the NLP on the problem's mesh); otherwise in time,
-   doubling the intervals of the phases where the forward run breaks a limit or the
-   collocation and the forward run disagree most.
+   :func:`element_shifts`, then the NLP on the problem's mesh); otherwise in time: the
+   limits shifted by what the forward run loses against the collocation
+   (:func:`time_shifts`, on the same phases and intervals), then doubling the intervals
+   of the phases where the forward run breaks a limit or the collocation and the forward
+   run disagree most.
    Between rounds the phases follow the optimum's breakpoints;
 6. with ``split_ties``, a verified optimum whose tied breakpoints pull apart (their
    offsets' multipliers, :func:`_regrouped`) is re-solved with them split. The loop
@@ -368,10 +370,6 @@ def element_shifts(problem: LoadedProblem, mesh: PhaseMesh, schedule: Schedule, 
 
     tau, _ = radau_matrices(opt.degree)
     t_pts = point_layout(mesh, tau, opt.limit_points).times(mesh, breakpoint_rows(schedule))
-    grid = np.unique(t_pts)
-    at = np.searchsorted(grid, t_pts)
-    lo = grid[np.maximum(at - 1, 0)]
-    hi = grid[np.minimum(at + 1, len(grid) - 1)]
     out = {}
     for rc, rt in zip(nlp_runs, target_runs):
         case = rc.mesh.loading
@@ -385,12 +383,54 @@ def element_shifts(problem: LoadedProblem, mesh: PhaseMesh, schedule: Schedule, 
             if mc.shape != mt.shape:
                 mc, mt = mc.min(axis=0, keepdims=True), mt.min(axis=0, keepdims=True)
             at_pts = np.vstack([np.interp(t_pts, t, row) for row in mc])
-            fine = np.empty_like(at_pts)
-            for p in range(len(t_pts)):
-                window = (t >= lo[p]) & (t <= hi[p])
-                fine[:, p] = (mt[:, window].min(axis=1) if window.any()
-                              else [np.interp(t_pts[p], t, row) for row in mt])
-            shift = np.maximum(at_pts - fine, 0.0)
+            shift = np.maximum(at_pts - smallest_near_points(mt, t, t_pts), 0.0)
+            if np.any(shift > 0):
+                out[(case, i)] = shift
+    return out
+
+
+def smallest_near_points(rows: np.ndarray, t_s: np.ndarray, t_pts: np.ndarray) -> np.ndarray:
+    """Each row's smallest value at the instants ``t_s`` between each point's neighbours
+    in time (rows x points ``t_pts``; at a point without instants there, its value
+    interpolated at the point)."""
+    grid = np.unique(t_pts)
+    at = np.searchsorted(grid, t_pts)
+    lo = grid[np.maximum(at - 1, 0)]
+    hi = grid[np.minimum(at + 1, len(grid) - 1)]
+    out = np.empty((rows.shape[0], len(t_pts)))
+    for p in range(len(t_pts)):
+        window = (t_s >= lo[p]) & (t_s <= hi[p])
+        out[:, p] = (rows[:, window].min(axis=1) if window.any()
+                     else [np.interp(t_pts[p], t_s, row) for row in rows])
+    return out
+
+
+def time_shifts(problem: LoadedProblem, nlp: StartNLP, w: np.ndarray, runs) -> dict:
+    """How much more margin each limit row of the NLP must keep at each of its points so
+    that the limit holds in the forward run on the NLP's own element mesh.
+
+    Per (loading case, limit index in :func:`seqopt.limits.path_limits`): rows x points
+    of ``nlp``, in units of each row's size. A point's shift is the collocation's margin
+    there at the optimum ``w`` less the forward run's (``runs``, one per case, of the
+    optimum) smallest margin between the point's neighbours in time; never negative. It
+    binds where the polynomials are kinder than the forward run: a wave they resolve too
+    smoothly, a dip between the points. The points move with the phases, so on a mesh of
+    the same phases and intervals a shift stays with the instant it belongs to."""
+    from seqopt.limits import scaled_margin, signals_of_run
+
+    t_pts = nlp.layout.times(nlp.mesh, nlp.breakpoints_of(w))
+    colloc = nlp.limit_margins_at_points(w)
+    out = {}
+    for run in runs:
+        case = run.mesh.loading
+        sig = signals_of_run(run)
+        for i, pl in enumerate(path_limits(problem, run.mesh)):
+            if (case, i) not in colloc:
+                continue
+            forward = scaled_margin(pl, sig, run.t_s, run.start_end_s)
+            near = smallest_near_points(forward, run.t_s, t_pts)
+            shift = np.broadcast_to(colloc[(case, i)], near.shape) - near
+            shift = np.where(shift > 0, shift, 0.0)   # nor where the forward run has none
             if np.any(shift > 0):
                 out[(case, i)] = shift
     return out
@@ -667,8 +707,9 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
     rounds: list[Round] = []
     notes: list[str] = []
     extra_rows = None
-    shifts = None        # limit shifts for the NLP's coarser element mesh
-    shift_rounds = 0
+    shifts = None        # limit shifts of the next solve (see shift_kind)
+    shift_kind = None    # "elements" (element_shifts) or "time" (time_shifts)
+    shift_rounds = time_rounds = 0
     best = None   # the best verified (objective, schedule, verification, results) so far
     results = None   # the last round's forward runs on the problem's mesh
     warm = False
@@ -712,7 +753,16 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
                                warm=warm or attempt > 1,
                                stage=stage, progress=progress, rows=rows, shifts=shifts)
         except ComputationError as exc:
-            if shifts is not None and results is not None and nlp_c is not target:
+            if shift_kind == "time":
+                # the collocation cannot keep the margins its forward run needs: refine
+                # the phases in time instead, from the round before's optimum
+                notes.append(f"{stage}: the limits shifted by the forward run cannot be "
+                             f"met ({exc}); the phases are refined in time instead")
+                log(f"  {notes[-1]}")
+                shift_kind, shifts = None, None
+                mesh, _what = _refine_in_time(nlp, w, mesh, kept, runs, opt, ver_nlp)
+                continue
+            if shift_kind == "elements" and results is not None and nlp_c is not target:
                 # the coarse mesh cannot keep the margins the problem's mesh needs: the
                 # next round solves on the problem's mesh, from the schedule this one
                 # started from and its forward runs there; a solve that ends without an
@@ -721,6 +771,7 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
                              f"elements ({exc}); the NLP moved to {n_target} elements")
                 log(f"  {notes[-1]}")
                 n_nlp, nlp_c, shifts, runs = n_target, target, None, results
+                shift_kind = None
                 continue
             if best is None:
                 raise
@@ -780,20 +831,35 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
             # its limits shifted by the difference the two meshes' forward runs show
             shift_rounds += 1
             mesh = PhaseMesh.from_groups(kept, T, mesh.Ts, mesh.t_end, opt.interval_s)
-            shifts = {}
+            shift_kind = "elements"
             rounds[-1].refined = (f"limits: shifted by the forward runs on {n_nlp} and "
                                   f"{n_target} elements")
         elif ver_nlp["passed"] and nlp_c is not target:
             n_nlp, nlp_c = n_target, target
-            shifts = None
+            shifts = shift_kind = None
             mesh = PhaseMesh.from_groups(kept, T, mesh.Ts, mesh.t_end, opt.interval_s)
             runs = results
             rounds[-1].refined = f"elements: {rounds[-1].elements} -> {n_target}"
+        elif time_rounds < opt.time_shift_rounds and shift_kind != "elements" and \
+                kept == mesh.groups and all(m["case"] != "all" for m in ver_nlp["mismatches"]):
+            # the forward run on the NLP's mesh breaks limits the collocation holds: the
+            # same phases and intervals, the limits shifted by what the forward run loses
+            time_rounds += 1
+            intervals = list(mesh.intervals)
+            mesh = PhaseMesh.from_groups(kept, T, mesh.Ts, mesh.t_end, opt.interval_s)
+            mesh.intervals = intervals
+            shift_kind = "time"
+            rounds[-1].refined = f"limits: shifted by the forward run on {n_nlp} elements"
         else:
             mesh, what = _refine_in_time(nlp, w, mesh, kept, runs, opt, ver_nlp)
             rounds[-1].refined = what
-        if shifts is not None:  # on the next mesh, from this optimum
+            if shift_kind == "time":  # its points moved: the refined mesh starts unshifted
+                shifts = shift_kind = None
+        # the next solve's shifts, from this optimum
+        if shift_kind == "elements":
             shifts = element_shifts(problem, mesh, found, opt, runs, results)
+        elif shift_kind == "time":
+            shifts = time_shifts(problem, nlp, w, runs)
         log(f"  then {rounds[-1].refined}")
     if best is not None:
         value, sched, ver, results = best

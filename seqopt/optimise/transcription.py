@@ -285,6 +285,7 @@ class StartNLP:
         self.limit_shifts = limit_shifts or {}
         self.peak_rows = peak_rows
         self._eval = None
+        self._margins_fun = None
 
         self.ca = ca
         self.problem, self.pb, self.opt = problem, problem.problem, options
@@ -719,6 +720,7 @@ class StartNLP:
 
     def _limits(self):
         self.slacks = []
+        self._limit_margins = {}   # (loading, limit index): margins at every point, unshifted
         terms = {t.name for t in objective_terms(self.problem)}
         for case in self.cases:
             loading = case.compiled.mesh.loading
@@ -728,6 +730,8 @@ class StartNLP:
                 if pl.name == "max_tension" and "peak_tension" in terms:
                     continue  # the peak variable carries the rating: tension <= peak <= rating
                 margin = pl.margin(case.signals)
+                self._limit_margins[(loading, i)] = margin / self.ca.repmat(
+                    self.ca.DM(pl.size), 1, margin.shape[1])
                 if pl.window != "all":  # at standstill: the points after the stop's end
                     margin = margin[:, [int(i) for i in self._standstill_points()]]
                 rows = margin / self.ca.repmat(self.ca.DM(pl.size), 1, margin.shape[1])
@@ -937,6 +941,23 @@ class StartNLP:
             fun = ca.Function("evaluate", [ca.vertcat(*self._w), self.P_sym], outs)
             self._eval = lambda w: fun(w, self.parameters())
         return self._eval
+
+    def limit_margins_at_points(self, w) -> dict[tuple[str, int], np.ndarray]:
+        """Per (loading case, index in :func:`seqopt.limits.path_limits`) of each limit the
+        NLP imposes, its margin at ``w`` before any shift, in units of each row's size:
+        rows x points (the collocation points, then the extra points)."""
+        if not self._limit_margins:
+            return {}
+        if self._margins_fun is None:
+            ca = self.ca
+            keys = list(self._limit_margins)
+            fun = ca.Function("limit_margins", [ca.vertcat(*self._w), self.P_sym],
+                              [self._limit_margins[k] for k in keys])
+            self._margins_fun = (keys, fun)
+        keys, fun = self._margins_fun
+        out = fun(w, self.parameters())
+        out = out if isinstance(out, (list, tuple)) else [out]
+        return {k: np.asarray(v, float) for k, v in zip(keys, out)}
 
     def tensions_at_points(self, w) -> list[np.ndarray]:
         """Per case, the element tensions at the collocation and extra points at ``w``, N."""

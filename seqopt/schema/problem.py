@@ -143,6 +143,12 @@ class SolverOptions(Strict):
       shifted by the margin the problem's mesh loses against it at the optimum (up to
       ``element_shift_rounds`` times), then moves the NLP to the problem's mesh (at once
       when the coarse mesh cannot meet the shifted limits);
+    * time shifts: when the forward run on the NLP's own mesh breaks a limit that the
+      collocation holds, the loop first re-solves on the same phases and intervals with
+      each limit row shifted at each point by the margin the forward run loses against
+      the collocation there (up to ``time_shift_rounds`` times; a re-solve that cannot
+      meet them refines in time instead), then doubles the intervals of the phases
+      where they disagree;
     * the loop: at most ``max_rounds`` solves, each followed by a forward simulation (a
       coarse solve that cannot meet its shifted limits ends with no optimum to simulate
       and is not counted: the loop moves to the problem's mesh);
@@ -179,6 +185,7 @@ class SolverOptions(Strict):
     coarse_elements: Annotated[int, Field(ge=4, le=MAX_ELEMENTS)] = 40
     continuation_elements: Annotated[int, Field(ge=4, le=MAX_ELEMENTS)] = 20
     element_shift_rounds: Annotated[int, Field(ge=0, le=10)] = 2
+    time_shift_rounds: Annotated[int, Field(ge=0, le=10)] = 1
     max_rounds: Annotated[int, Field(ge=1, le=20)] = 3
     case_continuation: bool = True
     expand: bool = False

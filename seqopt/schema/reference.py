@@ -330,6 +330,9 @@ MEANINGS: dict[str, str] = {
                                            "alone (at most the first NLP's).",
     "SolverOptions.element_shift_rounds": "Coarse re-solves with shifted limits before the "
                                           "NLP moves to the problem's mesh.",
+    "SolverOptions.time_shift_rounds": "Re-solves on the same mesh with the limits shifted "
+                                       "by what the forward run loses against the "
+                                       "collocation, before the phases are refined.",
     "SolverOptions.max_rounds": "Most solves of the loop, each followed by a forward run.",
     "SolverOptions.case_continuation": "With several loading cases, solve the first alone "
                                        "first.",
