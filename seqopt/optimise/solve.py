@@ -714,9 +714,9 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
     results = None   # the last round's forward runs on the problem's mesh
     warm = False
     if len(nlp_c) > 1 and opt.case_continuation:
-        # the first loading case alone, then every case from its optimum
-        # on a coarser mesh still: its optimum is only a warm start, so a mesh too coarse
-        # for the route (drives on one node, a solve that fails) gives way to the NLP's
+        # the first loading case alone, then every case from its optimum; the first on a
+        # coarser mesh still: its optimum is only a warm start, so a mesh too coarse for
+        # the route (drives on one node, a solve that fails) gives way to the NLP's
         first = next(iter(nlp_c))
         for n_first in sorted({min(opt.continuation_elements, n_nlp), n_nlp}):
             stage = f"continuation ({first} alone, {n_first} elements)"

@@ -730,17 +730,16 @@ class StartNLP:
                 if pl.name == "max_tension" and "peak_tension" in terms:
                     continue  # the peak variable carries the rating: tension <= peak <= rating
                 margin = pl.margin(case.signals)
-                self._limit_margins[(loading, i)] = margin / self.ca.repmat(
-                    self.ca.DM(pl.size), 1, margin.shape[1])
-                if pl.window != "all":  # at standstill: the points after the stop's end
-                    margin = margin[:, [int(i) for i in self._standstill_points()]]
                 rows = margin / self.ca.repmat(self.ca.DM(pl.size), 1, margin.shape[1])
+                self._limit_margins[(loading, i)] = rows
+                if pl.window != "all":  # at standstill: the points after the stop's end
+                    rows = rows[:, [int(i) for i in self._standstill_points()]]
                 shift = self.limit_shifts.get((loading, i))
                 if shift is not None:
                     shift = np.asarray(shift, float)
                     if pl.window != "all" and shift.shape[-1] == self.n_pts + self.n_ext:
                         shift = shift[..., [int(j) for j in self._standstill_points()]]
-                    shift = np.broadcast_to(shift, margin.shape)
+                    shift = np.broadcast_to(shift, rows.shape)
                     rows = rows - self.ca.DM(shift)
                 if self.opt.elastic_weight > 0:
                     # elastic: the limit may give by a slack the objective pays for, so
