@@ -430,7 +430,8 @@ def time_shifts(problem: LoadedProblem, nlp: StartNLP, w: np.ndarray, runs) -> d
             forward = scaled_margin(pl, sig, run.t_s, run.start_end_s)
             near = smallest_near_points(forward, run.t_s, t_pts)
             shift = np.broadcast_to(colloc[(case, i)], near.shape) - near
-            shift = np.where(shift > 0, shift, 0.0)   # nor where the forward run has none
+            # never negative; none where the forward run has no margin (outside a window)
+            shift = np.where(shift > 0, shift, 0.0)
             if np.any(shift > 0):
                 out[(case, i)] = shift
     return out
@@ -771,7 +772,7 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
                              f"elements ({exc}); the NLP moved to {n_target} elements")
                 log(f"  {notes[-1]}")
                 n_nlp, nlp_c, shifts, runs = n_target, target, None, results
-                shift_kind = None
+                shift_kind, time_rounds = None, 0   # a new mesh, its own time shifts
                 continue
             if best is None:
                 raise
@@ -837,6 +838,7 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
         elif ver_nlp["passed"] and nlp_c is not target:
             n_nlp, nlp_c = n_target, target
             shifts = shift_kind = None
+            time_rounds = 0   # a new mesh, its own time shifts
             mesh = PhaseMesh.from_groups(kept, T, mesh.Ts, mesh.t_end, opt.interval_s)
             runs = results
             rounds[-1].refined = f"elements: {rounds[-1].elements} -> {n_target}"
