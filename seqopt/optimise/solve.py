@@ -711,6 +711,7 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
     shifts = None        # limit shifts of the next solve (see shift_kind)
     shift_kind = None    # "elements" (element_shifts) or "time" (time_shifts)
     shift_rounds = time_rounds = 0
+    refine_from = None   # the optimum a time-shifted solve started from, and its check
     best = None   # the best verified (objective, schedule, verification, results) so far
     results = None   # the last round's forward runs on the problem's mesh
     warm = False
@@ -761,7 +762,9 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
                              f"met ({exc}); the phases are refined in time instead")
                 log(f"  {notes[-1]}")
                 shift_kind, shifts = None, None
-                mesh, _what = _refine_in_time(nlp, w, mesh, kept, runs, opt, ver_nlp)
+                nlp_before, w_before, runs, ver_before = refine_from
+                mesh, _what = _refine_in_time(nlp_before, w_before, mesh, mesh.groups, runs,
+                                              opt, ver_before)
                 continue
             if shift_kind == "elements" and results is not None and nlp_c is not target:
                 # the coarse mesh cannot keep the margins the problem's mesh needs: the
@@ -846,11 +849,10 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
                 kept == mesh.groups and all(m["case"] != "all" for m in ver_nlp["mismatches"]):
             # the forward run on the NLP's mesh breaks limits the collocation holds: the
             # same phases and intervals, the limits shifted by what the forward run loses
+            # (a mesh is its groups and intervals; its boundaries follow the breakpoints)
             time_rounds += 1
-            intervals = list(mesh.intervals)
-            mesh = PhaseMesh.from_groups(kept, T, mesh.Ts, mesh.t_end, opt.interval_s)
-            mesh.intervals = intervals
             shift_kind = "time"
+            refine_from = (nlp, w, runs, ver_nlp)   # if the shifted limits cannot be met
             rounds[-1].refined = f"limits: shifted by the forward run on {n_nlp} elements"
         else:
             mesh, what = _refine_in_time(nlp, w, mesh, kept, runs, opt, ver_nlp)

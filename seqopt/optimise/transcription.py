@@ -949,14 +949,12 @@ class StartNLP:
             return {}
         if self._margins_fun is None:
             ca = self.ca
-            keys = list(self._limit_margins)
-            fun = ca.Function("limit_margins", [ca.vertcat(*self._w), self.P_sym],
-                              [self._limit_margins[k] for k in keys])
-            self._margins_fun = (keys, fun)
-        keys, fun = self._margins_fun
-        out = fun(w, self.parameters())
+            self._margins_fun = ca.Function("limit_margins",
+                                            [ca.vertcat(*self._w), self.P_sym],
+                                            list(self._limit_margins.values()))
+        out = self._margins_fun(w, self.parameters())
         out = out if isinstance(out, (list, tuple)) else [out]
-        return {k: np.asarray(v, float) for k, v in zip(keys, out)}
+        return {k: np.asarray(v, float) for k, v in zip(self._limit_margins, out)}
 
     def tensions_at_points(self, w) -> list[np.ndarray]:
         """Per case, the element tensions at the collocation and extra points at ``w``, N."""
