@@ -252,7 +252,7 @@ def _start_point(problem, stage: _Stage, log):
     except ImportError:
         best_strategy = None
     if best_strategy is not None:
-        name, sched, _ = best_strategy(problem, stage.compiled, stage.settle, log)
+        name, sched, _, _ = best_strategy(problem, stage.compiled, stage.settle, log)
         return name, breakpoint_rows(sched), (3 if K > 1 else 1) * len(stage.compiled)
     from seqopt.errors import InputError, SeqoptError
     from seqopt.limits import check_limits

@@ -255,3 +255,68 @@ def test_cli_single_drive_keeps_concurrent_with_a_note(tmp_path):
         ("concurrent", "empty"), ("concurrent", "half"), ("concurrent", "full")]
     assert data["delays"] == [] and data["notes"]
     assert (out / "tension_map_half.png").exists()
+
+
+def test_figures_rendered_in_processes_are_those_rendered_here(comparison):
+    from seqopt.report.figures import render_figures
+
+    here, by_case = render_figures(comparison, processes=1)
+    forked, by_case_forked = render_figures(comparison, processes=2)
+    assert by_case == by_case_forked
+    assert here.keys() == forked.keys() and all(here[k] == forked[k] for k in here)
+
+
+def test_a_figure_that_fails_in_a_rendering_process_fails_the_report(comparison, monkeypatch):
+    from seqopt.report import figures
+
+    def broken(comp, loading):
+        raise ValueError(f"no tension map of {loading}")
+
+    monkeypatch.setitem(figures.FIGURE_MAKERS, "tension_map", broken)
+    with pytest.raises(ValueError, match="no tension map of full"):
+        figures.render_figures(comparison, processes=2)
+    assert figures._FORKED is None  # the comparison is not kept after the pool
+
+
+def test_runs_already_simulated_are_used_only_where_they_ran_the_same(comparison, monkeypatch):
+    """A run handed to the comparison stands in for its schedule's simulation where it ran
+    the same motion on the comparison's mesh; anything else is simulated again."""
+    compare_module = sys.modules["seqopt.report.compare"]  # the package's compare is a function
+
+    problem = comparison.problem
+    cases = comparison.loadings
+    concurrent = {c: comparison.run("concurrent", c) for c in cases}
+    accel = comparison.run("sequenced-accel", cases[0])
+    calls = []
+    real = compare_module.simulate
+    monkeypatch.setattr(compare_module, "simulate",
+                        lambda *a, **k: calls.append((a[1].strategy, a[2])) or real(*a, **k))
+    schedules = {"concurrent": concurrent[cases[0]].schedule,
+                 "sequenced-accel": accel.schedule}
+    known = {("concurrent", c): run.result for c, run in concurrent.items()}
+    # another schedule's run under this label
+    known[("sequenced-accel", cases[0])] = concurrent[cases[0]].result
+    again = run_comparison(problem, schedules, elements=200, progress=False, simulated=known)
+    assert calls == [("sequenced-accel", c) for c in cases]
+    for c in cases:
+        assert again.run("concurrent", c).result is concurrent[c].result
+        assert again.run("concurrent", c).metrics == concurrent[c].metrics
+    calls.clear()
+    run_comparison(problem, {"concurrent": schedules["concurrent"]}, elements=100,
+                   progress=False, simulated=known)
+    # they ran on 200 elements, the comparison is on 100
+    assert calls == [("concurrent", c) for c in cases]
+
+
+def test_a_rendering_process_that_dies_is_an_error_not_a_hang(comparison, monkeypatch):
+    import os
+
+    from seqopt.errors import ComputationError
+    from seqopt.report import figures
+
+    def dies(comp, loading):
+        os._exit(9)
+
+    monkeypatch.setitem(figures.FIGURE_MAKERS, "takeup_travel", dies)
+    with pytest.raises(ComputationError, match="drawing the report's figures died"):
+        figures.render_figures(comparison, processes=2)

@@ -612,3 +612,22 @@ def test_time_shifts_are_what_the_forward_run_loses_against_the_collocation(smok
     gap = np.max(np.diff(np.unique(t_pts)))
     far = np.abs(t_pts - t_pts[p]) > 3 * gap
     assert far.any() and np.allclose(lowered[key][0, far], before[0, far])
+
+
+def test_the_report_uses_the_optimisers_own_runs(smoke, tmp_path, monkeypatch):
+    """The optimum's forward check and the warm start's runs of the strategies (on the
+    same mesh) are the report's runs: writing it simulates nothing again."""
+    from seqopt.optimise.output import write_outputs
+    compare_module = sys.modules["seqopt.report.compare"]  # the package's compare is a function
+
+    problem, res = smoke
+    assert res.strategy_results and all(len(r) == len(problem.problem.loading)
+                                        for r in res.strategy_results.values())
+    calls = []
+    real = compare_module.simulate
+    monkeypatch.setattr(compare_module, "simulate",
+                        lambda *a, **k: calls.append(a[1].strategy) or real(*a, **k))
+    write_outputs(problem, res, tmp_path / "out")
+    comp = json.loads((tmp_path / "out" / "comparison.json").read_text())
+    assert set(res.strategy_results) | {"optimised"} == {r["strategy"] for r in comp["strategies"]}
+    assert calls == []

@@ -361,11 +361,14 @@ def _computing(proc, after_s=1.0, limit_s=60.0):
 SIGNAL_RUNS = {
     # about 6 s of integration on this machine
     "simulate": lambda out: ["simulate", MODEL, "--elements", 400, "--quiet", "--out", out],
-    # about 20 s of forward runs and IPOPT
+    # about 7 s of forward runs, IPOPT and the report
     "optimise": lambda out: ["optimise", PROBLEM, "--elements", 32, "--quiet", "--out", out],
+    # about 25 s, of which IPOPT's continuation solve takes the 3rd to the 15th second
+    "optimise-1km": lambda out: ["optimise", "robinson2016_pouch_1km", "--elements", 32,
+                                 "--quiet", "--out", out],
 }
-SIGNAL_CASES = [(cmd, sig, wait) for cmd in SIGNAL_RUNS for sig in ("SIGINT", "SIGTERM")
-                for wait in (1.0,)] + [("optimise", "SIGTERM", 7.0)]  # 7 s: inside IPOPT
+SIGNAL_CASES = [(cmd, sig, 1.0) for cmd in ("simulate", "optimise")
+                for sig in ("SIGINT", "SIGTERM")] + [("optimise-1km", "SIGTERM", 7.0)]
 
 
 @pytest.mark.parametrize("command, sig, wait", SIGNAL_CASES,

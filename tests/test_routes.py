@@ -31,8 +31,8 @@ def _converges_verifies_and_improves(problem):
         assert not check_limits(problem, r, tolerance=problem.problem.solver.limit_tolerance)
     compiled = {case: compile_model(problem.model, case, v["elements"])
                 for case in problem.problem.loading}
-    _name, _sched, runs = best_strategy(problem, compiled, problem.problem.decision.settle_s,
-                                        lambda m: None)
+    _name, _sched, runs, _all = best_strategy(problem, compiled,
+                                              problem.problem.decision.settle_s, lambda m: None)
     warm = objective_of_runs(problem, runs, breakpoint_rows(_sched))
     found = objective_of_runs(problem, res.results, breakpoint_rows(res.schedule))
     assert found <= warm * (1 + problem.problem.solver.peak_agreement)

@@ -76,8 +76,13 @@ def write_outputs(problem: LoadedProblem, res: OptimisationResult, out_dir, *, e
             problem, [problem.reference_schedule().strategy], elements=elements)
         notes = [*notes, f"the sequenced strategies are left out: {exc.reason}"]
     schedules = {**schedules, "optimised": res.schedule}
+    # the optimum's forward check and the warm start's runs of the strategies are their
+    # runs in the comparison, where they ran on its mesh
+    simulated = {(label, r.mesh.loading): r for label, runs in res.strategy_results.items()
+                 for r in runs}
+    simulated.update({("optimised", r.mesh.loading): r for r in res.results})
     comp = run_comparison(problem, schedules, elements=elements, progress=progress, delays=delays,
-                          delays_source=source, notes=notes)
+                          delays_source=source, notes=notes, simulated=simulated)
     files = render_report(comp, title=f"Optimised {problem.kind} against the strategies: "
                                       f"{problem.model.meta.name}")
     report = summary_markdown(problem, res) + "\n" + files.pop("comparison.md").decode("utf-8")

@@ -88,6 +88,8 @@ class OptimisationResult:
     warm_start: str
     forward_runs: int = 0
     notes: list[str] = field(default_factory=list)
+    # the warm start's runs of each strategy, by name, one per case of the NLP's first mesh
+    strategy_results: dict[str, list[SimulationResult]] = field(default_factory=dict)
 
     @property
     def solver(self) -> dict:
@@ -123,7 +125,8 @@ def ipopt_options(opt: SolverOptions, objective_scale: float, warm: bool) -> dic
 
 def best_strategy(problem: LoadedProblem, compiled: dict, settle_s: float, log):
     """Simulate the strategies on the compiled cases; return (name, schedule, runs) of the
-    best: fewest broken limits, then the lowest objective."""
+    best (fewest broken limits, then the lowest objective) and every strategy's runs by
+    name."""
     from seqopt.strategies import make_schedule, sequenced_stop_schedule, wave_delays
 
     scheds = {problem.reference_schedule().strategy: problem.reference_schedule()}
@@ -160,7 +163,7 @@ def best_strategy(problem: LoadedProblem, compiled: dict, settle_s: float, log):
         ranked.append((broken, value, name, sched, runs))
         log(f"  {name}: {broken} broken limits, objective {value:.4f}")
     ranked.sort(key=lambda r: (r[0], r[1]))
-    return ranked[0][2], ranked[0][3], ranked[0][4]
+    return ranked[0][2], ranked[0][3], ranked[0][4], {r[2]: r[4] for r in ranked}
 
 
 class _Interrupt:
@@ -700,7 +703,7 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
                          settle_s=settle) for case, c in compiled.items()]
 
     log(f"warm start from the strategies ({n_nlp} elements)")
-    warm_name, sched, runs = best_strategy(problem, nlp_c, settle, log)
+    warm_name, sched, runs, strategy_runs = best_strategy(problem, nlp_c, settle, log)
     forward_runs += 3 * len(nlp_c)
     T = breakpoint_rows(sched)
     Ts = problem.motion.duration_s
@@ -874,4 +877,5 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
                               rounds=rounds, verification=ver, results=results,
                               collocation_peak_N=ver["collocation_peak_tension_N"],
                               wall_time_s=time.perf_counter() - t_start, warm_start=warm_name,
-                              forward_runs=forward_runs, notes=notes)
+                              forward_runs=forward_runs, notes=notes,
+                              strategy_results=strategy_runs)

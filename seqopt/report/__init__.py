@@ -16,10 +16,12 @@ The API (``seqopt compare`` is a thin wrapper over it)::
     write_report(comp, "out/", title="Optimised start")   # -> list of files written
 
 * :func:`run_comparison` (problem, schedules: ``dict[label, Schedule]``, elements=None,
-  progress=True, delays=None, delays_source="", notes=None) -> :class:`Comparison`:
-  simulates each schedule on every loading case of the problem (settle time
-  ``decision.settle_s``) and checks each run with :func:`seqopt.limits.check_limits`.
-  Schedules are checked against the model before anything is simulated.
+  progress=True, delays=None, delays_source="", notes=None, simulated=None) ->
+  :class:`Comparison`: simulates each schedule on every loading case of the problem
+  (settle time ``decision.settle_s``) and checks each run with
+  :func:`seqopt.limits.check_limits`. Schedules are checked against the model before
+  anything is simulated. ``simulated`` maps (label, case) to runs already made (an
+  optimiser's), used where they ran the same motion on the same mesh.
 * :class:`Comparison`: ``runs`` (one :class:`Run` per label and loading case: ``label``,
   ``loading``, ``schedule``, ``result`` (the :class:`~seqopt.simulate.SimulationResult`),
   ``violations``, ``metrics``), ``labels``, ``loadings``, ``run(label, loading)``,
@@ -30,7 +32,8 @@ The API (``seqopt compare`` is a thin wrapper over it)::
   A single-drive model keeps only ``concurrent``, with a note.
 * :func:`compare`: :func:`strategy_schedules` plus schedule files, then
   :func:`run_comparison`.
-* :func:`render_report` (comparison, title=None) -> ``{file name: bytes}``; and
+* :func:`render_report` (comparison, title=None, processes=None) -> ``{file name:
+  bytes}``, the figures drawn in forked processes (default one per core); and
   :func:`write_report` (comparison, out_dir, title=None) -> paths: ``comparison.json``,
   ``comparison.md`` (:mod:`seqopt.report.tables`) and the PNG figures
   (:mod:`seqopt.report.figures`). Everything is rendered in memory first, then each file
@@ -56,9 +59,11 @@ def default_title(comp: Comparison) -> str:
     return f"{comp.problem.kind.capitalize()} strategies compared: {comp.name}"
 
 
-def render_report(comp: Comparison, title: str | None = None) -> dict[str, bytes]:
-    """Every file of the report, by name, rendered in memory."""
-    figures, by_case = render_figures(comp)
+def render_report(comp: Comparison, title: str | None = None,
+                  processes: int | None = None) -> dict[str, bytes]:
+    """Every file of the report, by name, rendered in memory; the figures in
+    ``processes`` processes (see :func:`~seqopt.report.figures.render_figures`)."""
+    figures, by_case = render_figures(comp, processes=processes)
     md = report_markdown(comp, title or default_title(comp), by_case)
     files = {"comparison.json": (json.dumps(comp.as_dict(), indent=1, allow_nan=False)
                                  + "\n").encode("utf-8"),

@@ -20,7 +20,7 @@ import numpy as np
 from seqopt.errors import InputError
 from seqopt.limits import Violation, check_limits, min_tension_on_mesh_N
 from seqopt.model.control import model_with_shares
-from seqopt.model.mesh import section_elements, sections
+from seqopt.model.mesh import element_count, section_elements, sections
 from seqopt.schema.problem import LoadedProblem, load_problem
 from seqopt.schema.schedule import Schedule, load_schedule
 from seqopt.simulate import CompiledModel, SimulationResult, compile_model, simulate
@@ -267,7 +267,9 @@ def schedule_files(problem: LoadedProblem, paths: list[str | Path],
 def run_comparison(problem: LoadedProblem | str | Path, schedules: dict[str, Schedule],
                    elements: int | None = None, progress: bool = True,
                    delays: list[WaveDelay] | None = None, delays_source: str = "",
-                   notes: list[str] | None = None) -> Comparison:
+                   notes: list[str] | None = None,
+                   simulated: dict[tuple[str, str], SimulationResult] | None = None
+                   ) -> Comparison:
     """Simulate every schedule on every loading case of ``problem`` (settle time from the
     problem's ``decision.settle_s``) and check each run against the problem's limits.
 
@@ -275,6 +277,10 @@ def run_comparison(problem: LoadedProblem | str | Path, schedules: dict[str, Sch
     model's drives. One compiled model serves every schedule with the same S-curve shapes
     on a loading case. ``progress`` shows a rich progress display on stderr, one task per
     run. ``delays``, ``delays_source`` and ``notes`` are carried into the report.
+    ``simulated``: runs already simulated, by (label, loading case), such as an optimiser's
+    forward check of its optimum; each is used instead of simulating again where it ran
+    the same motion (kind, drive profiles, shares) on the comparison's mesh and settle
+    time.
     """
     problem = as_problem(problem)
     if not schedules:
@@ -291,6 +297,13 @@ def run_comparison(problem: LoadedProblem | str | Path, schedules: dict[str, Sch
 
     def one(label: str, case: str) -> Run:
         sched = checked[label]
+        done = (simulated or {}).get((label, case))
+        if (done is not None and done.event == sched.kind
+                and (done.schedule.kind, done.schedule.drives, done.schedule.shares)
+                == (sched.kind, sched.drives, sched.shares)
+                and done.mesh.n_elements == element_count(model, n_el)
+                and abs(done.t_s[-1] - done.start_end_s - settle_s) < 1e-9):
+            return Run(label, case, sched, done, check_limits(problem, done))
         shapes = tuple(d.shape for d in sched.drives)
         # a schedule with chosen shares runs on the drives as it set them
         shares = tuple(sorted((k, v.model_dump_json()) for k, v in (sched.shares or {}).items()))

@@ -21,16 +21,22 @@ axis labels with units, legends, drives and the carry/return boundary marked.
 A stop comparison's figures are the same, over the stop from its command (the motion is
 the problem's ``kind``).
 
-:func:`render_figures` renders them all to PNG bytes.
+:func:`render_figures` renders them all to PNG bytes, in parallel processes.
 """
 
 from __future__ import annotations
 
 import io
+import multiprocessing
+import os
 import re
+import signal
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 
+from seqopt.errors import ComputationError
 from seqopt.limits import min_tension_on_mesh_N
 from seqopt.report.compare import Comparison, Run
 
@@ -335,28 +341,88 @@ def slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_-]+", "_", text).strip("_") or "case"
 
 
-def render_figures(comp: Comparison, dpi: int = DPI
-                   ) -> tuple[dict[str, bytes], dict[str, list[str]]]:
-    """Every figure as PNG bytes by file name, and the file names by loading case ('' for
-    those common to all cases)."""
-    files: dict[str, bytes] = {}
-    by_case: dict[str, list[str]] = {"": []}
-    files["drive_speeds.png"] = png_bytes(drive_speeds(comp), dpi)
-    by_case[""].append("drive_speeds.png")
-    makers = (("tension_map", tension_map), ("tension_envelopes", tension_envelopes),
-              ("drive_traction", drive_tractions), ("takeup_travel", takeup_travel))
+FIGURE_MAKERS = {"drive_speeds": drive_speeds, "tension_map": tension_map,
+                 "tension_envelopes": tension_envelopes, "drive_traction": drive_tractions,
+                 "takeup_travel": takeup_travel, "belt_speed": belt_speeds}
+"""Each figure's maker by the stem of its file name."""
+
+
+def figure_jobs(comp: Comparison) -> tuple[list[tuple[str, str, str | None]],
+                                           dict[str, list[str]]]:
+    """The figures of ``comp`` as (file name, maker's stem, loading case or None for one
+    common to all cases), and the file names by loading case ('' for the common ones)."""
+    jobs: list[tuple[str, str, str | None]] = [("drive_speeds.png", "drive_speeds", None)]
+    by_case: dict[str, list[str]] = {"": ["drive_speeds.png"]}
+    stems_of_case = ["tension_map", "tension_envelopes", "drive_traction", "takeup_travel"]
     if comp.problem.kind == "stop":
-        makers += (("belt_speed", belt_speeds),)
-    stems = {}
+        stems_of_case.append("belt_speed")
+    seen: dict[str, int] = {}
     for case in comp.loadings:
         # two case names that differ only in unsafe characters must not share a file
         stem_case = slug(case)
-        stems[stem_case] = stems.get(stem_case, 0) + 1
-        if stems[stem_case] > 1:
-            stem_case = f"{stem_case}_{stems[stem_case]}"
-        by_case[case] = []
-        for stem, make in makers:
-            name = f"{stem}_{stem_case}.png"
-            files[name] = png_bytes(make(comp, case), dpi)
-            by_case[case].append(name)
-    return files, by_case
+        seen[stem_case] = seen.get(stem_case, 0) + 1
+        if seen[stem_case] > 1:
+            stem_case = f"{stem_case}_{seen[stem_case]}"
+        by_case[case] = [f"{stem}_{stem_case}.png" for stem in stems_of_case]
+        jobs += [(name, stem, case) for name, stem in zip(by_case[case], stems_of_case)]
+    return jobs, by_case
+
+
+def render_figure(comp: Comparison, stem: str, case: str | None, dpi: int = DPI) -> bytes:
+    """One figure of :func:`figure_jobs` as PNG bytes."""
+    make = FIGURE_MAKERS[stem]
+    return png_bytes(make(comp) if case is None else make(comp, case), dpi)
+
+
+# the comparison the forked renderers draw from: set in the parent before the fork, so
+# the runs (whose compiled models do not pickle) reach the children by copy-on-write
+_FORKED: tuple[Comparison, int] | None = None
+
+
+def _quiet_child():
+    # interrupts are the parent's to handle: Ctrl-C reaches the whole process group and
+    # the parent ends the pool; SIGTERM ends a child without the parent's handler, so no
+    # child prints a traceback
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _render_forked(job: tuple[str, str, str | None]) -> bytes:
+    comp, dpi = _FORKED
+    return render_figure(comp, job[1], job[2], dpi)
+
+
+def render_figures(comp: Comparison, dpi: int = DPI, processes: int | None = None
+                   ) -> tuple[dict[str, bytes], dict[str, list[str]]]:
+    """Every figure as PNG bytes by file name, and the file names by loading case ('' for
+    those common to all cases).
+
+    ``processes``: how many processes render the figures (default the machine's cores, at
+    most one per figure). Drawing a figure is pure Python under the GIL, so more than one
+    process is what makes it faster; they are forked from this one (on a platform without
+    ``fork``, or inside a daemonic process such as a Dask worker, the figures are
+    rendered here, one after another). ``1`` renders them here.
+    """
+    global _FORKED
+    jobs, by_case = figure_jobs(comp)
+    n = min(processes or os.cpu_count() or 1, len(jobs))
+    forkable = ("fork" in multiprocessing.get_all_start_methods()
+                and not multiprocessing.current_process().daemon)
+    if n > 1 and forkable:
+        # imported once here rather than in every child
+        import matplotlib.backends.backend_agg  # noqa: F401
+
+        _FORKED = (comp, dpi)
+        pool = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork"),
+                                   initializer=_quiet_child)
+        try:
+            pngs = list(pool.map(_render_forked, jobs))
+        except BrokenProcessPool as exc:
+            raise ComputationError(f"a process drawing the report's figures died ({exc})"
+                                   ) from None
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+            _FORKED = None
+    else:
+        pngs = [render_figure(comp, stem, case, dpi) for _, stem, case in jobs]
+    return {name: png for (name, _, _), png in zip(jobs, pngs)}, by_case
