@@ -5,6 +5,7 @@ The thesis comparison runs once (module fixture): the 1 km pouch problem, loadin
 6.4) so that the tests check the simulation, not the delay measurement.
 """
 
+import importlib
 import json
 import subprocess
 import sys
@@ -281,7 +282,8 @@ def test_a_figure_that_fails_in_a_rendering_process_fails_the_report(comparison,
 def test_runs_already_simulated_are_used_only_where_they_ran_the_same(comparison, monkeypatch):
     """A run handed to the comparison stands in for its schedule's simulation where it ran
     the same motion on the comparison's mesh; anything else is simulated again."""
-    compare_module = sys.modules["seqopt.report.compare"]  # the package's compare is a function
+    # the module, not the package's function of the same name
+    compare_module = importlib.import_module("seqopt.report.compare")
 
     problem = comparison.problem
     cases = comparison.loadings

@@ -2,6 +2,7 @@
 optimum is verified by forward simulation, its mesh follows the breakpoints, and
 failures are reported, not hidden."""
 
+import importlib
 import json
 import signal
 import subprocess
@@ -618,7 +619,8 @@ def test_the_report_uses_the_optimisers_own_runs(smoke, tmp_path, monkeypatch):
     """The optimum's forward check and the warm start's runs of the strategies (on the
     same mesh) are the report's runs: writing it simulates nothing again."""
     from seqopt.optimise.output import write_outputs
-    compare_module = sys.modules["seqopt.report.compare"]  # the package's compare is a function
+    # the module, not the package's function of the same name
+    compare_module = importlib.import_module("seqopt.report.compare")
 
     problem, res = smoke
     assert res.strategy_results and all(len(r) == len(problem.problem.loading)
@@ -631,3 +633,44 @@ def test_the_report_uses_the_optimisers_own_runs(smoke, tmp_path, monkeypatch):
     comp = json.loads((tmp_path / "out" / "comparison.json").read_text())
     assert set(res.strategy_results) | {"optimised"} == {r["strategy"] for r in comp["strategies"]}
     assert calls == []
+
+
+def test_the_nlp_refuses_a_schedule_out_of_running_order():
+    """The NLP holds the mesh's k-th drive node on the schedule's k-th profile: a schedule
+    listing its drives in another order (the model file's, say) would put each staggered
+    profile on another drive, so it is refused, and in running order it is the forward
+    simulator's start (whose tractions the collocation then reproduces)."""
+    from seqopt.schema.schedule import schedule_of_breakpoints
+
+    problem = load_problem("example_overland_hill_3drive")
+    st = problem.problem.start
+    compiled = compile_model(problem.model, "full", 12, shapes=(st.shape,) * 3)
+    running = compiled.mesh.drive_names
+    declared = [d.name for d in problem.model.drives]
+    assert list(running) != declared    # the case this guards
+    late = {"head": 0.3, "booster": 0.3, "tail": 0.0}
+    rows = {n: [late[n]] * 3 + [st.duration_s - late[n]] for n in declared}
+
+    def schedule(names):
+        return schedule_of_breakpoints(problem.model.meta.name, names, [rows[n] for n in names],
+                                       st.duration_s, st.creep_speed_m_s, st.speed_m_s,
+                                       st.shape)
+
+    opt = problem.problem.solver
+    settle = problem.problem.decision.settle_s
+    mesh = PhaseMesh.from_breakpoints(breakpoint_rows(schedule(declared)), st.duration_s,
+                                      st.duration_s + settle, opt.interval_s, tie_s=opt.tie_s)
+    with pytest.raises(ValueError, match="running order"):
+        StartNLP(problem, [compiled], mesh, schedule(declared), opt)
+    ordered = schedule(declared).for_model(problem.model)
+    assert [d.name for d in ordered.drives] == list(running)
+    mesh = PhaseMesh.from_breakpoints(breakpoint_rows(ordered), st.duration_s,
+                                      st.duration_s + settle, opt.interval_s, tie_s=opt.tie_s)
+    nlp = StartNLP(problem, [compiled], mesh, ordered, opt)
+    run = simulate(problem.model, ordered, "full", compiled=compiled, settle_s=settle)
+    w0 = nlp.project(nlp.initial_guess(ordered, [run]))
+    t = nlp.point_times(nlp.breakpoints_of(w0))
+    traction = np.asarray(nlp.collocated(w0)[0]["traction_N"])
+    mid = np.argmin(np.abs(t - 0.5 * st.duration_s))
+    forward = run.drive_traction_N[np.searchsorted(run.t_s, t[mid])]
+    assert np.allclose(traction[:, mid], forward, atol=0.05 * np.abs(forward).max())

@@ -154,8 +154,9 @@ def best_strategy(problem: LoadedProblem, compiled: dict, settle_s: float, log):
     ranked = []
     shape = problem.motion.shape
     for name, sched in scheds.items():
-        sched = sched.model_copy(update={"drives": [d.model_copy(update={"shape": shape})
-                                                    for d in sched.drives]})
+        # in running order: the NLP reads the k-th profile as the mesh's k-th drive's
+        sched = sched.for_model(problem.model).model_copy(update={"drives": [
+            d.model_copy(update={"shape": shape}) for d in sched.drives]})
         runs = [simulate(problem.model, sched, case, event=sched.kind, compiled=c,
                          settle_s=settle_s) for case, c in compiled.items()]
         broken = sum(len(check_limits(problem, r)) for r in runs)

@@ -91,6 +91,17 @@ def lagrange_basis(tau: np.ndarray, r: int) -> np.ndarray:
     return coeff
 
 
+def check_running_order(schedule: Schedule, drive_names) -> None:
+    """Refuse a schedule whose drives are not listed in ``drive_names`` (the mesh's running
+    order): the NLP reads the k-th drive's breakpoints from the schedule's k-th profile and
+    holds the mesh's k-th drive node on it (:meth:`Schedule.for_model` reorders)."""
+    given = tuple(d.name for d in schedule.drives)
+    if given != tuple(drive_names):
+        raise ValueError(f"the schedule lists its drives as {', '.join(given)}, not in the "
+                         f"mesh's running order {', '.join(drive_names)} (see "
+                         f"Schedule.for_model)")
+
+
 def breakpoint_rows(schedule: Schedule) -> np.ndarray:
     """Drives x [T0, T1, T2, Tf] of a start schedule, s; of a stop schedule its
     breakpoints in its own time from the stop command, in time order,
@@ -299,6 +310,7 @@ class StartNLP:
         self.shape = reference.drives[0].shape
         self.Tr = reference_tension_N(problem)
         self.drive_names = cases[0].mesh.drive_names
+        check_running_order(reference, self.drive_names)
         self.K = len(self.drive_names)
         self.reference = reference
         self.segments = mesh.segments(self.K, stop=self.stop)
@@ -823,6 +835,7 @@ class StartNLP:
     def initial_guess(self, schedule: Schedule, runs) -> np.ndarray:
         """The NLP's variables from a schedule and its forward runs (one per case), which
         are interpolated at the points' times under that schedule."""
+        check_running_order(schedule, self.drive_names)
         w0 = np.concatenate(self._w0).copy()
         T = breakpoint_rows(schedule)
         w0[self._slice("breakpoints")] = [np.mean([T[kj] for kj in g]) for g in self.mesh.groups]
