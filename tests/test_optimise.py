@@ -137,7 +137,8 @@ def test_elastic_limits_make_a_broken_warm_start_feasible(tmp_path):
     g = ca.Function("g", [nlp.nlp()["x"], nlp.P_sym], [nlp.nlp()["g"]])(w0, nlp.parameters())
     viol = nlp.violations(np.asarray(g))
     assert all(v <= 1e-9 for name, v in viol.items() if name.endswith("limit")), viol
-    assert nlp.slack_values(w0)["min_tension slack (full)"] > 0.01
+    given = {k: v for k, v in nlp.slack_values(w0).items() if k.startswith("min_tension slack (full")}
+    assert len(given) == 1 and next(iter(given.values())) > 0.01
     problem.problem = problem.problem.model_copy(update={"solver": problem.problem.solver.model_copy(
         update={"elastic_weight": 0.0})})
     nlp, _ = _nlp_for(problem, sched)
@@ -674,3 +675,83 @@ def test_the_nlp_refuses_a_schedule_out_of_running_order():
     mid = np.argmin(np.abs(t - 0.5 * st.duration_s))
     forward = run.drive_traction_N[np.searchsorted(run.t_s, t[mid])]
     assert np.allclose(traction[:, mid], forward, atol=0.05 * np.abs(forward).max())
+
+
+def test_every_limit_has_a_slack_of_its_own_that_the_objective_pays_for():
+    """Limits that share a name (a traction limit per drive, driving and braking, rated
+    and by contact) each give by their own slack, each priced at ``elastic_weight`` in
+    the objective and each seen by the check after the solve; a slack left unpriced would
+    let the NLP break that limit for free."""
+    import casadi as ca
+
+    from seqopt.limits import path_limits
+
+    problem = load_problem("example_overland_hill_3drive")
+    st = problem.problem.start
+    opt = problem.problem.solver
+    compiled = [compile_model(problem.model, case, 12, shapes=(st.shape,) * 3)
+                for case in problem.problem.loading]
+    sched = problem.reference_schedule()
+    T = breakpoint_rows(sched)
+    settle = problem.problem.decision.settle_s
+    mesh = PhaseMesh.from_breakpoints(T, st.duration_s, st.duration_s + settle, opt.interval_s,
+                                      tie_s=opt.tie_s)
+    nlp = StartNLP(problem, compiled, mesh, sched, opt)
+    # the rating is the peak variable's bound when the objective weighs the peak tension
+    imposed = sum(sum(1 for pl in path_limits(problem, c.mesh)
+                      if pl.imposed and pl.name != "max_tension") for c in compiled)
+    names = [name for name, _rows, _slack in nlp.slacks]
+    assert len(names) == len(set(names)) == imposed
+    assert sum(n.startswith("traction slack (full") for n in names) > 1
+    x = nlp.nlp()["x"]
+    grad = ca.Function("grad", [x, nlp.P_sym], [ca.gradient(nlp.nlp()["f"], x)])
+    g = np.asarray(grad(np.concatenate(nlp._w0), nlp.parameters())).ravel()
+    for name in names:
+        assert g[nlp._slice(name)][0] == pytest.approx(opt.elastic_weight), name
+    w = np.concatenate(nlp._w0)
+    w[nlp._slice(names[-1])] = 0.5   # the last of them gives
+    assert nlp.slack_values(w)[names[-1]] == 0.5
+
+
+def test_a_solve_that_ends_with_slacks_is_solved_again_at_a_higher_price(smoke, monkeypatch):
+    """Slacks left at the optimum may be the price's, not the problem's: the solve starts
+    again from that optimum with the slacks priced ``slack_escalation`` times higher, and
+    only slacks left then make it a failure that names the limits."""
+    import seqopt.optimise.solve as solve_module
+    from seqopt.optimise.transcription import StartNLP as NLP
+
+    problem, _res = smoke
+    sched = problem.reference_schedule()
+    opt = problem.problem.solver
+    settle = problem.problem.decision.settle_s
+    compiled = {c: compile_model(problem.model, c, problem.problem.elements)
+                for c in problem.problem.loading}
+    runs = [simulate(problem.model, sched, c, compiled=m, settle_s=settle)
+            for c, m in compiled.items()]
+    mesh = PhaseMesh.from_breakpoints(breakpoint_rows(sched), problem.motion.duration_s,
+                                      problem.motion.duration_s + settle, opt.interval_s,
+                                      tie_s=opt.tie_s)
+    prices = []
+    real = NLP.slack_values
+
+    def stays(self, w):   # a slack that no price removes
+        prices.append(self.opt.elastic_weight)
+        out = real(self, w)
+        return {**out, next(iter(out)): 0.5}
+
+    monkeypatch.setattr(NLP, "slack_values", stays)
+    with pytest.raises(ComputationError, match="times the price.*give way"):
+        solve_module.solve_nlp(problem, compiled, mesh, sched, runs, opt, warm=False,
+                               stage="test")
+    assert prices == [opt.elastic_weight, opt.elastic_weight * opt.slack_escalation]
+    prices.clear()
+    monkeypatch.setattr(NLP, "slack_values", real)
+    solved = solve_module.solve_nlp(problem, compiled, mesh, sched, runs, opt, warm=False,
+                                    stage="test")
+    assert max(solved.nlp.slack_values(solved.w).values()) <= opt.limit_tolerance
+    no_retry = opt.model_copy(update={"slack_escalation": 1.0})
+    monkeypatch.setattr(NLP, "slack_values", stays)
+    with pytest.raises(ComputationError):
+        solve_module.solve_nlp(problem, compiled, mesh, sched, runs, no_retry, warm=False,
+                               stage="test")
+    assert prices == [opt.elastic_weight]

@@ -276,16 +276,20 @@ def peak_rows(problem, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOpt
 
 def solve_nlp(problem, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs,
               opt: SolverOptions, warm: bool, stage: str, progress=None, rows=None,
-              shifts=None) -> _Solved:
+              shifts=None, start: np.ndarray | None = None) -> _Solved:
     """Build the NLP on ``mesh`` (its limits shifted by ``shifts``, see
-    :func:`element_shifts`), start it at ``schedule`` and its forward ``runs``, and solve
-    it; raise :class:`ComputationError` if IPOPT does not converge."""
+    :func:`element_shifts`), start it at ``schedule`` and its forward ``runs`` (or at the
+    NLP variables ``start``), and solve it; raise :class:`ComputationError` if IPOPT does
+    not converge, or if it ends with limits giving way at ``opt.elastic_weight`` and
+    again from there at ``slack_escalation`` times that price (a price below a limit's
+    multiplier would leave a slack that a higher one removes)."""
     import casadi as ca
 
     t0 = time.perf_counter()
     nlp = StartNLP(problem, list(compiled.values()), mesh, schedule, opt, peak_rows=rows,
                    limit_shifts=shifts)
-    w0 = nlp.with_slacks(nlp.project(nlp.initial_guess(schedule, runs)))
+    w0 = (nlp.with_slacks(nlp.project(nlp.initial_guess(schedule, runs))) if start is None
+          else start)
     with _Interrupt() as interrupt:
         cb = _iteration_callback(nlp, stage, progress, interrupt)
         solver = ca.nlpsol("seqopt", "ipopt", nlp.nlp(),
@@ -306,6 +310,12 @@ def solve_nlp(problem, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs
                                f"{stage}); most violated constraint groups (scaled): {msg}")
     w = np.asarray(res["x"]).ravel()
     given = {k: v for k, v in nlp.slack_values(w).items() if v > opt.limit_tolerance}
+    if given and start is None and opt.slack_escalation > 1:
+        return solve_nlp(problem, compiled, mesh, schedule, runs,
+                         opt.model_copy(update={"elastic_weight": opt.elastic_weight
+                                                * opt.slack_escalation}),
+                         True, f"{stage}, slacks at {opt.slack_escalation:g} times the price",
+                         progress, rows, shifts, start=w)
     if given:
         msg = ", ".join(f"{k.replace(' slack', '')} by {v:.3g}" for k, v in given.items())
         raise ComputationError(f"IPOPT found no schedule that meets every limit ({stage}; "

@@ -342,6 +342,9 @@ class StartNLP:
 
     # ------------------------------------------------------------------ bookkeeping
     def _variable(self, name, n, x0, lb, ub):
+        # a decision is found by its name (its slice, its interval copies, its slack)
+        if any(taken == name for taken, _ in self._wname):
+            raise ValueError(f"two NLP decisions named '{name}'")
         sym = self.ca.MX.sym(name, n)
         self._w.append(sym)
         self._w0.append(np.broadcast_to(np.asarray(x0, float), (n,)).copy())
@@ -756,14 +759,26 @@ class StartNLP:
                 if self.opt.elastic_weight > 0:
                     # elastic: the limit may give by a slack the objective pays for, so
                     # that a warm start that breaks it is a feasible start
-                    name = f"{pl.name} slack ({case.compiled.mesh.loading})"
+                    name = self._slack_name(pl, case.compiled.mesh.loading)
                     slack = self._variable(name, 1, 0.0, 0.0, np.inf)
-                    self.slacks.append((name, self.ca.vec(rows)))
+                    self.slacks.append((name, self.ca.vec(rows), slack))
                     at = self._at_every_point(self._interval_copies(name, slack, 0.0))
                     if pl.window != "all":
                         at = at[:, [int(i) for i in self._standstill_points()]]
                     rows = rows + self.ca.repmat(at, rows.shape[0], 1)
                 self._constrain(f"{pl.name} limit", rows, 0.0, np.inf)
+
+    def _slack_name(self, pl, loading: str) -> str:
+        """A limit's slack, named by the limit, its loading case and where it holds (the
+        first and last place of several), numbered where two limits share all three (a
+        drive's rated traction and its contact's): each limit has a slack of its own."""
+        where = pl.where[0] if len(pl.where) == 1 else f"{pl.where[0]} .. {pl.where[-1]}"
+        name = f"{pl.name} slack ({loading}, {where})"
+        taken = {n for n, _ in self._wname}
+        k = 1
+        while (name if k == 1 else f"{name} #{k}") in taken:
+            k += 1
+        return name if k == 1 else f"{name} #{k}"
 
     def _standstill_points(self) -> np.ndarray:
         """Indices (collocation points, then extra points) of the points after Ts: the
@@ -814,8 +829,8 @@ class StartNLP:
                 total = total + ca.sumsqr(s)
                 count += s.numel()
             f = f + term.weight * total / max(count, 1)
-        for name, _rows in self.slacks:
-            f = f + self.opt.elastic_weight * self._w[[n for n, _ in self._wname].index(name)]
+        for _name, _rows, slack in self.slacks:
+            f = f + self.opt.elastic_weight * slack
         self.f = f
 
     # ------------------------------------------------------------------ the NLP
@@ -889,16 +904,17 @@ class StartNLP:
         ca = self.ca
         w = np.asarray(w0, float).copy()
         fun = ca.Function("limit_rows", [ca.vertcat(*self._w), self.P_sym],
-                          [rows for _name, rows in self.slacks])
+                          [rows for _name, rows, _slack in self.slacks])
         out = fun(w, self.parameters())
-        for (name, _rows), rows in zip(self.slacks, out if isinstance(out, (list, tuple)) else [out]):
+        for (name, _rows, _slack), rows in zip(self.slacks, out if isinstance(out, (list, tuple))
+                                               else [out]):
             w[self._slice(name)] = max(0.0, -float(np.min(np.asarray(rows)))) + margin
         return self._fill_copies(w)
 
     def slack_values(self, w) -> dict[str, float]:
         """The elastic slacks at ``w``: how far each limit gives (scaled units)."""
         w = np.asarray(w, float).ravel()
-        return {name: float(w[self._slice(name)][0]) for name, _rows in self.slacks}
+        return {name: float(w[self._slice(name)][0]) for name, _rows, _slack in self.slacks}
 
     def _name_of(self, case: CaseBlock) -> str:
         return f"states ({case.compiled.mesh.loading})"

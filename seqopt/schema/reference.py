@@ -69,6 +69,7 @@ DIMENSIONLESS = frozenset({
     "suspended_link_damping_fraction", "poisson_ratio", "exponent", "creep_speed_fraction",
     "traction_utilisation", "max_slip_fraction", "min_traction_fraction", "peak_tension",
     "peak_traction", "oscillation", "reversal", "start_time", "stop_time", "elastic_weight",
+    "slack_escalation",
     "peak_rows_fraction", "tol", "acceptable_tol", "mu_max", "limit_tolerance",
     "peak_agreement", "displacement_tolerance", "objective_value",
     "damping_ratio", "torque_limit_fraction", "ratio",
@@ -321,6 +322,9 @@ MEANINGS: dict[str, str] = {
     "SolverOptions.split_ties": "Re-solve a verified optimum with pulled ties split.",
     "SolverOptions.elastic_weight": "Price of a limit's slack, per unit of the limit's "
                                     "size; 0: hard limits.",
+    "SolverOptions.slack_escalation": "A solve that ends with slacks is solved again from "
+                                      "its optimum with them priced this many times "
+                                      "higher; 1: not again.",
     "SolverOptions.peak_rows_fraction": "Impose the peak tension's epigraph rows where the "
                                         "warm start reaches this fraction of its peak; 0: "
                                         "everywhere.",
