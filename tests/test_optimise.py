@@ -714,9 +714,11 @@ def test_every_limit_has_a_slack_of_its_own_that_the_objective_pays_for():
 
 
 def test_a_solve_that_ends_with_slacks_is_solved_again_at_a_higher_price(smoke, monkeypatch):
-    """Slacks left at the optimum may be the price's, not the problem's: the solve starts
-    again from that optimum with the slacks priced ``slack_escalation`` times higher, and
-    only slacks left then make it a failure that names the limits."""
+    """Slacks left at the optimum may be the price's, not the problem's (IPOPT's path from
+    a start that breaks limits depends on their price): the solve starts again from the
+    same start with the slacks priced ``slack_escalation`` times higher, up to
+    ``slack_retries`` times, and only slacks left then make it a failure that names the
+    limits; its iterations count every attempt."""
     import seqopt.optimise.solve as solve_module
     from seqopt.optimise.transcription import StartNLP as NLP
 
@@ -739,19 +741,24 @@ def test_a_solve_that_ends_with_slacks_is_solved_again_at_a_higher_price(smoke, 
         out = real(self, w)
         return {**out, next(iter(out)): 0.5}
 
+    def solve(options, **kw):
+        return solve_module.solve_nlp(problem, compiled, mesh, sched, runs, options,
+                                      warm=False, stage="test", **kw)
+
     monkeypatch.setattr(NLP, "slack_values", stays)
-    with pytest.raises(ComputationError, match="times the price.*give way"):
-        solve_module.solve_nlp(problem, compiled, mesh, sched, runs, opt, warm=False,
-                               stage="test")
-    assert prices == [opt.elastic_weight, opt.elastic_weight * opt.slack_escalation]
+    with pytest.raises(ComputationError, match="slacks at .*give way") as info:
+        solve(opt)
+    w, k = opt.elastic_weight, opt.slack_escalation
+    assert prices == [w * k**i for i in range(opt.slack_retries + 1)]
+    assert info.value.solved.nlp.opt.elastic_weight == prices[-1]
+    # a warm start only: the last attempt's optimum, slacks and all
     prices.clear()
+    kept = solve(opt, warm_start_only=True)
+    assert len(prices) == opt.slack_retries + 1
+    assert kept.iterations >= len(prices)   # every attempt counted
+    prices.clear()
+    solve(opt.model_copy(update={"slack_retries": 0}), warm_start_only=True)
+    assert prices == [w]
     monkeypatch.setattr(NLP, "slack_values", real)
-    solved = solve_module.solve_nlp(problem, compiled, mesh, sched, runs, opt, warm=False,
-                                    stage="test")
+    solved = solve(opt)
     assert max(solved.nlp.slack_values(solved.w).values()) <= opt.limit_tolerance
-    no_retry = opt.model_copy(update={"slack_escalation": 1.0})
-    monkeypatch.setattr(NLP, "slack_values", stays)
-    with pytest.raises(ComputationError):
-        solve_module.solve_nlp(problem, compiled, mesh, sched, runs, no_retry, warm=False,
-                               stage="test")
-    assert prices == [opt.elastic_weight]

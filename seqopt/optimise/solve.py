@@ -253,6 +253,14 @@ class _Solved:
     solve_time_s: float
 
 
+def _add_cost(solved: _Solved, iterations: int, build_s: float, solve_s: float) -> _Solved:
+    """``solved`` with an earlier attempt's iterations and times added."""
+    solved.iterations += iterations
+    solved.build_time_s += build_s
+    solved.solve_time_s += solve_s
+    return solved
+
+
 def peak_rows(problem, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOptions,
               also: list[np.ndarray] | None = None) -> list[np.ndarray] | None:
     """Per case, where the peak tension's epigraph rows are imposed: the elements and points
@@ -276,20 +284,22 @@ def peak_rows(problem, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOpt
 
 def solve_nlp(problem, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs,
               opt: SolverOptions, warm: bool, stage: str, progress=None, rows=None,
-              shifts=None, start: np.ndarray | None = None) -> _Solved:
+              shifts=None, warm_start_only: bool = False, retries: int | None = None
+              ) -> _Solved:
     """Build the NLP on ``mesh`` (its limits shifted by ``shifts``, see
-    :func:`element_shifts`), start it at ``schedule`` and its forward ``runs`` (or at the
-    NLP variables ``start``), and solve it; raise :class:`ComputationError` if IPOPT does
-    not converge, or if it ends with limits giving way at ``opt.elastic_weight`` and
-    again from there at ``slack_escalation`` times that price (a price below a limit's
-    multiplier would leave a slack that a higher one removes)."""
+    :func:`element_shifts`), start it at ``schedule`` and its forward ``runs``, and solve
+    it; raise :class:`ComputationError` if IPOPT does not converge, or if it ends with
+    limits giving way at ``opt.elastic_weight`` and at each of up to ``slack_retries``
+    prices ``slack_escalation`` times higher, each solved from the same start (IPOPT's
+    path from a warm start that breaks limits depends on their price). With
+    ``warm_start_only`` (a solve whose optimum only starts the next) slacks left are no
+    failure (after the retries, its optimum is returned)."""
     import casadi as ca
 
     t0 = time.perf_counter()
     nlp = StartNLP(problem, list(compiled.values()), mesh, schedule, opt, peak_rows=rows,
                    limit_shifts=shifts)
-    w0 = (nlp.with_slacks(nlp.project(nlp.initial_guess(schedule, runs))) if start is None
-          else start)
+    w0 = nlp.with_slacks(nlp.project(nlp.initial_guess(schedule, runs)))
     with _Interrupt() as interrupt:
         cb = _iteration_callback(nlp, stage, progress, interrupt)
         solver = ca.nlpsol("seqopt", "ipopt", nlp.nlp(),
@@ -310,20 +320,45 @@ def solve_nlp(problem, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs
                                f"{stage}); most violated constraint groups (scaled): {msg}")
     w = np.asarray(res["x"]).ravel()
     given = {k: v for k, v in nlp.slack_values(w).items() if v > opt.limit_tolerance}
-    if given and start is None and opt.slack_escalation > 1:
-        return solve_nlp(problem, compiled, mesh, schedule, runs,
-                         opt.model_copy(update={"elastic_weight": opt.elastic_weight
-                                                * opt.slack_escalation}),
-                         True, f"{stage}, slacks at {opt.slack_escalation:g} times the price",
-                         progress, rows, shifts, start=w)
-    if given:
+    retries = opt.slack_retries if retries is None else retries
+    if given and retries > 0:
+        price = opt.elastic_weight * opt.slack_escalation
+        try:
+            again = solve_nlp(problem, compiled, mesh, schedule, runs,
+                              opt.model_copy(update={"elastic_weight": price}), warm,
+                              f"{stage.split(', slacks at')[0]}, slacks at {price:g}",
+                              progress, rows, shifts, warm_start_only, retries - 1)
+        except ComputationError as exc:
+            if hasattr(exc, "solved"):   # the attempts' costs are the solve's
+                _add_cost(exc.solved, iters, build, solve_time)
+            raise
+        return _add_cost(again, iters, build, solve_time)
+    solved = _Solved(nlp, w, np.asarray(res["lam_g"]).ravel(),
+                     np.asarray(res["lam_p"]).ravel(), status, iters, build, solve_time)
+    if given and not warm_start_only:
         msg = ", ".join(f"{k.replace(' slack', '')} by {v:.3g}" for k, v in given.items())
-        raise ComputationError(f"IPOPT found no schedule that meets every limit ({stage}; "
+        exc = ComputationError(f"IPOPT found no schedule that meets every limit ({stage}; "
                                f"{status}, {iters} iterations): the limits give way at the "
                                f"optimum, in units of their sizes: {msg}")
-    return _Solved(nlp, w, np.asarray(res["lam_g"]).ravel(),
-                   np.asarray(res["lam_p"]).ravel(),
-                   status, iters, build, solve_time)
+        # the point itself: the collocation may be stricter than the forward run, which
+        # the loop asks before it takes this for a failure
+        exc.solved = solved
+        raise exc
+    return solved
+
+
+def _held_forward(problem, exc: ComputationError, at_shares, run_all, target: dict,
+                  opt: SolverOptions) -> _Solved | None:
+    """The optimum of a solve that ended with slacks (``exc.solved``) if its forward runs
+    on the problem's mesh hold every limit: the collocation is then stricter than the
+    forward run, which is the check; else None."""
+    solved = getattr(exc, "solved", None)
+    if solved is None:
+        return None
+    found = solved.nlp.schedule_of(solved.w)
+    results = run_all(found, target)
+    ok = not any(check_limits(problem, r, tolerance=opt.limit_tolerance) for r in results)
+    return solved if ok else None
 
 
 def verify(problem: LoadedProblem, sched: Schedule, colloc_peak_N: float,
@@ -743,7 +778,8 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
                     runs_alone = run_all(sched, alone)
                 solved = solve_nlp(problem, alone, mesh, sched, runs_alone, opt, warm=False,
                                    stage=stage, progress=progress,
-                                   rows=peak_rows(problem, mesh, sched, runs_alone, opt))
+                                   rows=peak_rows(problem, mesh, sched, runs_alone, opt),
+                                   warm_start_only=True)
                 break
             except (InputError, ComputationError) as exc:
                 if n_first == n_nlp:
@@ -764,11 +800,22 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
         attempt += 1
         stage = f"round {attempt} ({n_nlp} elements)"
         rows = peak_rows(problem, mesh, sched, runs, opt, also=extra_rows)
+        failure = None
         try:
             solved = solve_nlp(problem, at_shares(nlp_c, sched), mesh, sched, runs, opt,
                                warm=warm or attempt > 1,
                                stage=stage, progress=progress, rows=rows, shifts=shifts)
         except ComputationError as exc:
+            solved = _held_forward(problem, exc, at_shares, run_all, target, opt)
+            if solved is None:
+                failure = exc
+            else:
+                # the collocation's limits gave way where the forward run holds them
+                notes.append(f"{stage}: {exc}; its optimum holds every limit in the "
+                             f"forward run on {n_target} elements")
+                log(f"  {notes[-1]}")
+        if failure is not None:
+            exc = failure
             if shift_kind == "time":
                 # the collocation cannot keep the margins its forward run needs: refine
                 # the phases in time instead, from the round before's optimum
@@ -792,7 +839,7 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
                 shift_kind, time_rounds = None, 0   # a new mesh, its own time shifts
                 continue
             if best is None:
-                raise
+                raise failure
             # a verified optimum stands; the round that tried to improve on it failed
             notes.append(f"{stage} did not converge ({exc}); the best verified optimum "
                          f"of the rounds before stands")

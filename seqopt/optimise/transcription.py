@@ -991,8 +991,10 @@ class StartNLP:
         return [np.asarray(out[3 + 3 * i]) for i in range(len(self.cases))]
 
     def objective_value(self, w) -> float:
-        """The objective at the NLP variables ``w``."""
-        return float(self._evaluator()(w)[0])
+        """The problem's objective at the NLP variables ``w``: the NLP's less what its
+        elastic slacks cost (nothing at an optimum that meets every limit)."""
+        slacks = sum(max(v, 0.0) for v in self.slack_values(w).values())
+        return float(self._evaluator()(w)[0]) - self.opt.elastic_weight * slacks
 
     def collocated(self, w) -> list[dict]:
         """Per case, the tensions and tractions at the collocation points at ``w``, N."""

@@ -161,10 +161,12 @@ class SolverOptions(Strict):
     * limits are elastic: each may give by a slack of its own that the objective pays for
       at ``elastic_weight`` per unit of the limit's size, so that a warm start that breaks
       a limit is a feasible start (0 makes the limits hard); a solve whose slacks do not
-      end at zero is solved again from its optimum with the slacks priced
-      ``slack_escalation`` times higher, and one whose slacks still do not has not met the
-      limits and is a failure. On the 1 km problem a price of 1 reaches the lower
-      optimum (1.1447) that 10 misses (1.1778); 100 reaches it in more iterations;
+      end at zero is solved again from the same start with the slacks priced
+      ``slack_escalation`` times higher, up to ``slack_retries`` times, and one whose
+      slacks still do not has not met the limits and is a failure. IPOPT's path from a
+      start that breaks limits depends on their price: on the 1 km problem a price of 1
+      reaches the lower optimum (1.1447) that 10 misses (1.1778), while on the
+      notebook's 600 m two-drive conveyor 1 ends with a slack and 10 verifies;
     * CasADi: with ``expand`` the NLP is expanded to scalar expressions before IPOPT
       (faster evaluations, but on the 1 km problem a build of 5 s instead of 1.5 s
       for about the same solve time);
@@ -184,7 +186,8 @@ class SolverOptions(Strict):
     tie_s: Annotated[float, Field(ge=0, le=1.0)] = 1e-3
     split_ties: bool = False
     elastic_weight: Annotated[float, Field(ge=0)] = 1.0
-    slack_escalation: Annotated[float, Field(ge=1, le=1e6)] = 100.0
+    slack_escalation: Annotated[float, Field(ge=1, le=1e6)] = 10.0
+    slack_retries: Annotated[int, Field(ge=0, le=5)] = 2
     peak_rows_fraction: Annotated[float, Field(ge=0, lt=1)] = 0.7
     coarse_elements: Annotated[int, Field(ge=4, le=MAX_ELEMENTS)] = 40
     continuation_elements: Annotated[int, Field(ge=4, le=MAX_ELEMENTS)] = 20

@@ -323,8 +323,10 @@ MEANINGS: dict[str, str] = {
     "SolverOptions.elastic_weight": "Price of a limit's slack, per unit of the limit's "
                                     "size; 0: hard limits.",
     "SolverOptions.slack_escalation": "A solve that ends with slacks is solved again from "
-                                      "its optimum with them priced this many times "
-                                      "higher; 1: not again.",
+                                      "the same start with them priced this many times "
+                                      "higher.",
+    "SolverOptions.slack_retries": "How many times a solve that ends with slacks is solved "
+                                   "again at a higher price; 0: not again.",
     "SolverOptions.peak_rows_fraction": "Impose the peak tension's epigraph rows where the "
                                         "warm start reaches this fraction of its peak; 0: "
                                         "everywhere.",
