@@ -762,3 +762,36 @@ def test_a_solve_that_ends_with_slacks_is_solved_again_at_a_higher_price(smoke, 
     monkeypatch.setattr(NLP, "slack_values", real)
     solved = solve(opt)
     assert max(solved.nlp.slack_values(solved.w).values()) <= opt.limit_tolerance
+
+
+def test_a_slack_bearing_optimum_that_holds_forward_is_a_result(monkeypatch):
+    """The collocation (or the shift of its limits) may be stricter than the forward run:
+    a solve that ends with slacks is a round's result when its optimum holds every limit
+    in the forward run on the problem's mesh, with a note; a solve that gives no point
+    is the failure it was."""
+    import seqopt.optimise.solve as solve_module
+
+    problem = load_problem(SMOKE)
+    real = solve_module.solve_nlp
+
+    def slack_bearing(*args, **kw):
+        solved = real(*args, **kw)
+        if not kw.get("warm_start_only"):
+            exc = ComputationError("IPOPT found no schedule that meets every limit (test)")
+            exc.solved = solved
+            raise exc
+        return solved
+
+    monkeypatch.setattr(solve_module, "solve_nlp", slack_bearing)
+    res = optimise(problem)
+    assert res.verification["passed"]
+    assert any("holds every limit in the forward run" in n for n in res.notes)
+
+    def no_point(*args, **kw):
+        if not kw.get("warm_start_only"):
+            raise ComputationError("IPOPT did not converge (test)")
+        return real(*args, **kw)
+
+    monkeypatch.setattr(solve_module, "solve_nlp", no_point)
+    with pytest.raises(ComputationError, match="did not converge"):
+        optimise(problem)

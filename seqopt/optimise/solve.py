@@ -347,7 +347,7 @@ def solve_nlp(problem, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs
     return solved
 
 
-def _held_forward(problem, exc: ComputationError, at_shares, run_all, target: dict,
+def _held_forward(problem, exc: ComputationError, run_all, target: dict,
                   opt: SolverOptions) -> _Solved | None:
     """The optimum of a solve that ended with slacks (``exc.solved``) if its forward runs
     on the problem's mesh hold every limit: the collocation is then stricter than the
@@ -806,7 +806,7 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
                                warm=warm or attempt > 1,
                                stage=stage, progress=progress, rows=rows, shifts=shifts)
         except ComputationError as exc:
-            solved = _held_forward(problem, exc, at_shares, run_all, target, opt)
+            solved = _held_forward(problem, exc, run_all, target, opt)
             if solved is None:
                 failure = exc
             else:

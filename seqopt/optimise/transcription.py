@@ -13,8 +13,9 @@ each breakpoint's offset from its boundary is a parameter fixed at zero, whose
 multiplier says which way the optimum pulls it.
 
 The limits are elastic (``SolverOptions.elastic_weight``): each limit of each case may
-give by one slack, paid for in the objective, so that a warm start that breaks a limit
-is still a feasible start for IPOPT; a solve whose slacks do not end at zero has failed.
+give by a slack of its own, paid for in the objective, so that a warm start that breaks
+a limit is still a feasible start for IPOPT; a solve whose slacks do not end at zero has
+not met the limits (:func:`seqopt.optimise.solve.solve_nlp` says what follows).
 
 On each interval the free states are Lagrange polynomials through the interval start and
 ``degree`` Radau points; the model's right-hand side (the one of
