@@ -162,8 +162,9 @@ class SolverOptions(Strict):
       at ``elastic_weight`` per unit of the limit's size, so that a warm start that breaks
       a limit is a feasible start (0 makes the limits hard); a solve whose slacks do not
       end at zero is solved again from the same start with the slacks priced
-      ``slack_escalation`` times higher, up to ``slack_retries`` times, and one whose
-      slacks still do not has not met the limits and is a failure. IPOPT's path from a
+      ``slack_escalation`` times higher, up to ``slack_retries`` times; one whose
+      slacks still do not has not met the collocation's limits, and its optimum stands
+      only if its forward run on the problem's mesh holds every limit. IPOPT's path from a
       start that breaks limits depends on their price: on the 1 km problem a price of 1
       reaches the lower optimum (1.1447) that 10 misses (1.1778), while on the
       notebook's 600 m two-drive conveyor 1 ends with a slack and 10 verifies;
