@@ -777,9 +777,8 @@ def test_a_slack_bearing_optimum_that_holds_forward_is_a_result(monkeypatch):
     def slack_bearing(*args, **kw):
         solved = real(*args, **kw)
         if not kw.get("warm_start_only"):
-            exc = ComputationError("IPOPT found no schedule that meets every limit (test)")
-            exc.solved = solved
-            raise exc
+            raise solve_module.SlacksLeft("IPOPT found no schedule that meets every limit "
+                                          "(test)", solved)
         return solved
 
     monkeypatch.setattr(solve_module, "solve_nlp", slack_bearing)

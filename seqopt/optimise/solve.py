@@ -253,12 +253,14 @@ class _Solved:
     solve_time_s: float
 
 
-def _add_cost(solved: _Solved, iterations: int, build_s: float, solve_s: float) -> _Solved:
-    """``solved`` with an earlier attempt's iterations and times added."""
-    solved.iterations += iterations
-    solved.build_time_s += build_s
-    solved.solve_time_s += solve_s
-    return solved
+class SlacksLeft(ComputationError):
+    """A solve that converged with limits giving way (elastic slacks above the tolerance);
+    ``solved`` is its optimum, which the loop simulates before it takes this for a
+    failure (the collocation may be stricter than the forward run)."""
+
+    def __init__(self, message: str, solved: _Solved):
+        super().__init__(message)
+        self.solved = solved
 
 
 def peak_rows(problem, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOptions,
@@ -284,16 +286,45 @@ def peak_rows(problem, mesh: PhaseMesh, schedule: Schedule, runs, opt: SolverOpt
 
 def solve_nlp(problem, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs,
               opt: SolverOptions, warm: bool, stage: str, progress=None, rows=None,
-              shifts=None, warm_start_only: bool = False, retries: int | None = None
-              ) -> _Solved:
+              shifts=None, warm_start_only: bool = False) -> _Solved:
     """Build the NLP on ``mesh`` (its limits shifted by ``shifts``, see
     :func:`element_shifts`), start it at ``schedule`` and its forward ``runs``, and solve
-    it; raise :class:`ComputationError` if IPOPT does not converge, or if it ends with
-    limits giving way at ``opt.elastic_weight`` and at each of up to ``slack_retries``
-    prices ``slack_escalation`` times higher, each solved from the same start (IPOPT's
-    path from a warm start that breaks limits depends on their price). With
-    ``warm_start_only`` (a solve whose optimum only starts the next) slacks left are no
-    failure (after the retries, its optimum is returned)."""
+    it; raise :class:`ComputationError` if IPOPT does not converge.
+
+    A solve that ends with limits giving way at ``opt.elastic_weight`` is solved again
+    from the same start at prices ``slack_escalation`` times higher, up to
+    ``slack_retries`` times (IPOPT's path from a warm start that breaks limits depends on
+    their price); slacks left after that raise :class:`SlacksLeft`, or with
+    ``warm_start_only`` (a solve whose optimum only starts the next) return the last
+    optimum. The iterations and times count every attempt."""
+    iterations = build_s = solve_s = 0
+    for attempt in range(opt.slack_retries + 1):
+        price = opt.elastic_weight * opt.slack_escalation**attempt
+        priced = opt if attempt == 0 else opt.model_copy(update={"elastic_weight": price})
+        at = stage if attempt == 0 else f"{stage}, slacks at {price:g}"
+        solved = _solve_once(problem, compiled, mesh, schedule, runs, priced, warm, at,
+                             progress, rows, shifts)
+        iterations += solved.iterations
+        build_s += solved.build_time_s
+        solve_s += solved.solve_time_s
+        given = {k: v for k, v in solved.nlp.slack_values(solved.w).items()
+                 if v > opt.limit_tolerance}
+        if not given:
+            break
+    solved = replace(solved, iterations=iterations, build_time_s=build_s,
+                     solve_time_s=solve_s)
+    if given and not warm_start_only:
+        msg = ", ".join(f"{k.replace(' slack', '')} by {v:.3g}" for k, v in given.items())
+        raise SlacksLeft(f"IPOPT found no schedule that meets every limit ({at}; "
+                         f"{solved.status}, {iterations} iterations): the limits give way at "
+                         f"the optimum, in units of their sizes: {msg}", solved)
+    return solved
+
+
+def _solve_once(problem, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs,
+                opt: SolverOptions, warm: bool, stage: str, progress, rows, shifts
+                ) -> _Solved:
+    """One IPOPT solve of the NLP at ``opt``'s slack price (see :func:`solve_nlp`)."""
     import casadi as ca
 
     t0 = time.perf_counter()
@@ -318,47 +349,21 @@ def solve_nlp(problem, compiled: dict, mesh: PhaseMesh, schedule: Schedule, runs
         msg = ", ".join(f"{k} {v:.3g}" for k, v in worst[:3] if v > 0) or "none violated"
         raise ComputationError(f"IPOPT did not converge ({status}, {iters} iterations, "
                                f"{stage}); most violated constraint groups (scaled): {msg}")
-    w = np.asarray(res["x"]).ravel()
-    given = {k: v for k, v in nlp.slack_values(w).items() if v > opt.limit_tolerance}
-    retries = opt.slack_retries if retries is None else retries
-    if given and retries > 0:
-        price = opt.elastic_weight * opt.slack_escalation
-        try:
-            again = solve_nlp(problem, compiled, mesh, schedule, runs,
-                              opt.model_copy(update={"elastic_weight": price}), warm,
-                              f"{stage.split(', slacks at')[0]}, slacks at {price:g}",
-                              progress, rows, shifts, warm_start_only, retries - 1)
-        except ComputationError as exc:
-            if hasattr(exc, "solved"):   # the attempts' costs are the solve's
-                _add_cost(exc.solved, iters, build, solve_time)
-            raise
-        return _add_cost(again, iters, build, solve_time)
-    solved = _Solved(nlp, w, np.asarray(res["lam_g"]).ravel(),
-                     np.asarray(res["lam_p"]).ravel(), status, iters, build, solve_time)
-    if given and not warm_start_only:
-        msg = ", ".join(f"{k.replace(' slack', '')} by {v:.3g}" for k, v in given.items())
-        exc = ComputationError(f"IPOPT found no schedule that meets every limit ({stage}; "
-                               f"{status}, {iters} iterations): the limits give way at the "
-                               f"optimum, in units of their sizes: {msg}")
-        # the point itself: the collocation may be stricter than the forward run, which
-        # the loop asks before it takes this for a failure
-        exc.solved = solved
-        raise exc
-    return solved
+    return _Solved(nlp, np.asarray(res["x"]).ravel(), np.asarray(res["lam_g"]).ravel(),
+                   np.asarray(res["lam_p"]).ravel(), status, iters, build, solve_time)
 
 
 def _held_forward(problem, exc: ComputationError, run_all, target: dict,
-                  opt: SolverOptions) -> _Solved | None:
-    """The optimum of a solve that ended with slacks (``exc.solved``) if its forward runs
-    on the problem's mesh hold every limit: the collocation is then stricter than the
-    forward run, which is the check; else None."""
-    solved = getattr(exc, "solved", None)
-    if solved is None:
+                  opt: SolverOptions):
+    """(optimum, its forward runs on the problem's mesh) of a solve that ended with slacks
+    (:class:`SlacksLeft`) if those runs hold every limit: the collocation was then
+    stricter than the forward run, which is the check; else None."""
+    if not isinstance(exc, SlacksLeft):
         return None
-    found = solved.nlp.schedule_of(solved.w)
-    results = run_all(found, target)
-    ok = not any(check_limits(problem, r, tolerance=opt.limit_tolerance) for r in results)
-    return solved if ok else None
+    results = run_all(exc.solved.nlp.schedule_of(exc.solved.w), target)
+    if any(check_limits(problem, r, tolerance=opt.limit_tolerance) for r in results):
+        return None
+    return exc.solved, results
 
 
 def verify(problem: LoadedProblem, sched: Schedule, colloc_peak_N: float,
@@ -800,16 +805,17 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
         attempt += 1
         stage = f"round {attempt} ({n_nlp} elements)"
         rows = peak_rows(problem, mesh, sched, runs, opt, also=extra_rows)
-        failure = None
+        failure = held = None
         try:
             solved = solve_nlp(problem, at_shares(nlp_c, sched), mesh, sched, runs, opt,
                                warm=warm or attempt > 1,
                                stage=stage, progress=progress, rows=rows, shifts=shifts)
         except ComputationError as exc:
-            solved = _held_forward(problem, exc, run_all, target, opt)
-            if solved is None:
+            held = _held_forward(problem, exc, run_all, target, opt)
+            if held is None:
                 failure = exc
             else:
+                solved = held[0]
                 # the collocation's limits gave way where the forward run holds them
                 notes.append(f"{stage}: {exc}; its optimum holds every limit in the "
                              f"forward run on {n_target} elements")
@@ -855,12 +861,14 @@ def optimise(problem: LoadedProblem, elements: int | None = None, *,
                 extra_rows = [o | m for o, m in zip(over, rows)]
         found = nlp.schedule_of(w)
         peak = nlp.collocation_peak_N(w)
-        runs = run_all(found, nlp_c)
+        # a slack-bearing optimum's runs on the problem's mesh are already made
+        on_target = held[1] if held is not None else None
+        runs = on_target if on_target is not None and nlp_c is target else run_all(found, nlp_c)
         ver_nlp = verify(problem, found, peak, runs, opt)
         if nlp_c is target:
             results, ver = runs, ver_nlp
         else:
-            results = run_all(found, target)
+            results = on_target if on_target is not None else run_all(found, target)
             ver = verify(problem, found, peak, results, opt, agreement=runs)
         value = nlp.objective_value(w)
         checked += 1
